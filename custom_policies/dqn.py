@@ -1,0 +1,156 @@
+"""The paper's DQN family as one SB3 DQN subclass: three target modes, MSE, per-episode target updates."""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+import torch as th
+import torch.nn.functional as F
+from stable_baselines3 import DQN
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.utils import polyak_update
+
+from custom_policies.metrics import RunningMeans
+from custom_policies.policies import PaperQPolicy
+
+TargetMode = Literal["online", "target", "double"]
+TARGET_MODES: tuple[str, ...] = ("online", "target", "double")
+LOSSES: tuple[str, ...] = ("mse", "huber")
+
+
+class PaperDQN(DQN):
+    """SB3's DQN with the settings the paper needs and SB3 lacks.
+
+    :param target_mode: ``online``: Y = r + g max_a Q(s', a), no target network (the paper's DQN);
+        ``target``: SB3's Y = r + g max_a Q'(s', a); ``double``: Y = r + g Q'(s', argmax_a Q(s', a)).
+    :param loss: ``mse`` (the paper) or ``huber`` (SB3's smooth L1).
+    :param max_grad_norm: gradient-norm clip, or None for no clipping (the paper).
+    :param exploration_decay: if set, epsilon = max(final, initial * decay ** n_gradient_steps),
+        the paper's multiplicative decay; if None, SB3's linear schedule.
+    :param target_update_interval: env steps between target updates as in SB3, or ``"episode"``
+        for one update theta' <- (1 - tau) theta' + tau theta at each episode's end.
+    Other parameters are SB3's. Each gradient step also computes the paper's "accuracy" (SPEC.md):
+    the share of the batch where argmax of the target vector equals argmax of the prediction.
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        **DQN.policy_aliases,
+        "PaperQPolicy": PaperQPolicy,
+    }
+
+    def __init__(
+        self,
+        policy: str | type[PaperQPolicy],
+        env: Any,
+        *args: Any,
+        target_mode: TargetMode = "target",
+        loss: str = "huber",
+        max_grad_norm: float | None = 10,
+        exploration_decay: float | None = None,
+        target_update_interval: int | Literal["episode"] = 10000,
+        **kwargs: Any,
+    ) -> None:
+        if target_mode not in TARGET_MODES:
+            raise ValueError(f"target_mode must be one of {TARGET_MODES}, got {target_mode!r}")
+        if loss not in LOSSES:
+            raise ValueError(f"loss must be one of {LOSSES}, got {loss!r}")
+        self.target_mode = target_mode
+        self.loss = loss
+        self.exploration_decay = exploration_decay
+        self.target_update_per_episode = target_update_interval == "episode"
+        self._episode_ended = False
+        steps = 1 if self.target_update_per_episode else int(target_update_interval)
+        super().__init__(
+            policy, env, *args, max_grad_norm=max_grad_norm, target_update_interval=steps, **kwargs
+        )
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        self.paper_metrics = RunningMeans()
+        self.exploration_rate = self._scheduled_exploration_rate()
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "paper_metrics"]
+
+    def _scheduled_exploration_rate(self) -> float:
+        if self.exploration_decay is None:
+            return float(self.exploration_schedule(self._current_progress_remaining))
+        decayed = self.exploration_initial_eps * self.exploration_decay**self._n_updates
+        return max(self.exploration_final_eps, decayed)
+
+    def update_target(self) -> None:
+        """theta' <- (1 - tau) theta' + tau theta (batch-norm statistics copied), as SB3 does."""
+        polyak_update(self.q_net.parameters(), self.q_net_target.parameters(), self.tau)
+        polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+
+    def _store_transition(
+        self,
+        replay_buffer: ReplayBuffer,
+        buffer_action: np.ndarray,
+        new_obs: np.ndarray | dict[str, np.ndarray],
+        reward: np.ndarray,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+        self._episode_ended = bool(np.any(dones))
+
+    def _on_step(self) -> None:
+        """After each env step: the target update (per step count or per episode) and epsilon."""
+        self._n_calls += 1
+        if self.target_update_per_episode:
+            due = self._episode_ended
+        else:
+            due = self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0
+        if due and self.target_mode != "online":
+            self.update_target()
+        self.exploration_rate = self._scheduled_exploration_rate()
+        self.logger.record("rollout/exploration_rate", self.exploration_rate)
+
+    def _q_values_and_targets(self, obs: th.Tensor, next_obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Q(s, .) with gradient and max-or-double next-state values without, per target mode."""
+        if self.target_mode == "target":
+            with th.no_grad():
+                next_values = self.q_net_target(next_obs).max(dim=1).values
+            return self.q_net(obs), next_values
+        # One batched online forward gives Q(s, .) and Q(s', .): the paper's DQN and Double DQN need both.
+        both = self.q_net(th.cat((obs, next_obs)))
+        q_values, next_online = both[: len(obs)], both[len(obs) :].detach()
+        if self.target_mode == "online":
+            return q_values, next_online.max(dim=1).values
+        with th.no_grad():
+            next_actions = next_online.argmax(dim=1, keepdim=True)
+            return q_values, self.q_net_target(next_obs).gather(1, next_actions).squeeze(1)
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        losses, accuracies = [], []
+        for _ in range(gradient_steps):
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            discounts = data.discounts if data.discounts is not None else self.gamma
+            q_values, next_values = self._q_values_and_targets(data.observations, data.next_observations)
+            actions = data.actions.long()
+            targets = data.rewards + (1 - data.dones) * discounts * next_values.reshape(-1, 1)
+            chosen = q_values.gather(1, actions)
+            loss = F.mse_loss(chosen, targets) if self.loss == "mse" else F.smooth_l1_loss(chosen, targets)
+            with th.no_grad():
+                # Keras's categorical accuracy on the paper's target vector: the prediction with the
+                # taken action's entry replaced by the TD target.
+                target_vector = q_values.detach().scatter(1, actions, targets)
+                accuracy = (target_vector.argmax(dim=1) == q_values.argmax(dim=1)).float().mean()
+            self.policy.optimizer.zero_grad()
+            loss.backward()
+            if self.max_grad_norm is not None:
+                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            self.policy.optimizer.step()
+            losses.append(loss.item())
+            accuracies.append(accuracy.item())
+            self.paper_metrics.add(loss=losses[-1], accuracy=accuracies[-1])
+        self._n_updates += gradient_steps
+        self.exploration_rate = self._scheduled_exploration_rate()
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/loss", float(np.mean(losses)))
+        self.logger.record("train/accuracy", float(np.mean(accuracies)))

@@ -1,0 +1,90 @@
+"""Policies: the paper's weight init, the dueling Q-network, and an actor-critic with Keras init."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.torch_layers import create_mlp
+from stable_baselines3.common.type_aliases import PyTorchObs
+from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
+from torch import nn
+
+from custom_policies.init import init_weights
+
+
+class DuelingQNetwork(QNetwork):
+    """Q-network whose last layer is split into V (1 unit) and A (n units): Q = V + A - mean(A)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        del self.q_net
+        self.trunk = nn.Sequential(*create_mlp(self.features_dim, -1, self.net_arch, self.activation_fn))
+        hidden = self.net_arch[-1] if self.net_arch else self.features_dim
+        self.value_head = nn.Linear(hidden, 1)
+        self.advantage_head = nn.Linear(hidden, int(self.action_space.n))
+
+    def forward(self, obs: PyTorchObs) -> th.Tensor:
+        hidden = self.trunk(self.extract_features(obs, self.features_extractor))
+        advantage = self.advantage_head(hidden)
+        return self.value_head(hidden) + advantage - advantage.mean(dim=1, keepdim=True)
+
+
+class PaperQPolicy(DQNPolicy):
+    """SB3's DQN policy with two options: a dueling head and a named weight init."""
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Discrete,
+        *args: Any,
+        dueling: bool = False,
+        init: str = "sb3",
+        **kwargs: Any,
+    ) -> None:
+        self.dueling = dueling
+        self.init = init
+        super().__init__(observation_space, action_space, *args, **kwargs)
+
+    def make_q_net(self) -> QNetwork:
+        net_args = self._update_features_extractor(self.net_args, features_extractor=None)
+        q_net = (DuelingQNetwork if self.dueling else QNetwork)(**net_args)
+        init_weights(q_net, self.init)
+        return q_net.to(self.device)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        return {**super()._get_constructor_parameters(), "dueling": self.dueling, "init": self.init}
+
+
+class PaperActorCriticPolicy(ActorCriticPolicy):
+    """SB3's actor-critic policy with a named weight init (the paper's Keras PPO used glorot_uniform)."""
+
+    def __init__(self, *args: Any, init: str = "sb3", **kwargs: Any) -> None:
+        self.init = init
+        if init != "sb3":
+            kwargs["ortho_init"] = False
+        super().__init__(*args, **kwargs)
+        for module in (self.mlp_extractor, self.action_net, self.value_net):
+            init_weights(module, init)
+
+    def actor_parameters(self) -> list[nn.Parameter]:
+        """Parameters of the policy branch: features extractor, policy MLP and logits layer."""
+        return [
+            *self.pi_features_extractor.parameters(),
+            *self.mlp_extractor.policy_net.parameters(),
+            *self.action_net.parameters(),
+        ]
+
+    def critic_parameters(self) -> list[nn.Parameter]:
+        """Parameters of the value branch: its MLP and the value layer."""
+        shared = {id(p) for p in self.pi_features_extractor.parameters()}
+        return [
+            *(p for p in self.vf_features_extractor.parameters() if id(p) not in shared),
+            *self.mlp_extractor.value_net.parameters(),
+            *self.value_net.parameters(),
+        ]
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        return {**super()._get_constructor_parameters(), "init": self.init}

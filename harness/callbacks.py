@@ -1,0 +1,221 @@
+"""Callbacks: the paper's per-episode and per-epoch metrics, episode budgets and the stop rule."""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.callbacks import BaseCallback, ProgressBarCallback
+from stable_baselines3.common.logger import TensorBoardOutputFormat
+from tqdm.auto import tqdm
+
+EPISODE_COLUMNS = (
+    "episode",
+    "timesteps",
+    "score",
+    "reward",
+    "loss",
+    "accuracy",
+    "q_value",
+    "epsilon",
+    "wall_s",
+)
+EPOCH_COLUMNS = (
+    "epoch",
+    "timesteps",
+    "policy_loss",
+    "value_loss",
+    "value",
+    "approx_kl",
+    "actor_iterations",
+    "critic_iterations",
+    "wall_s",
+)
+
+
+def state_values(model: BaseAlgorithm, observations: np.ndarray) -> np.ndarray | None:
+    """max_a Q(s, a) (value-based methods) or V(s) (actor-critics) for a batch of observations."""
+    policy = model.policy
+    obs, _ = policy.obs_to_tensor(observations)
+    with th.no_grad():
+        if hasattr(policy, "predict_values"):
+            values = policy.predict_values(obs).flatten()
+        elif hasattr(policy, "q_net"):
+            values = policy.q_net(obs).max(dim=1).values
+        elif hasattr(policy, "quantile_net"):
+            values = policy.quantile_net(obs).mean(dim=1).max(dim=1).values
+        else:
+            return None
+    return values.cpu().numpy()
+
+
+class _CsvScalars(BaseCallback):
+    """Rows to a CSV file in the run folder and, as ``paper/<column>``, to SB3's TensorBoard writer."""
+
+    columns: tuple[str, ...] = ()
+    filename = ""
+
+    def __init__(self, run_dir: Path) -> None:
+        super().__init__()
+        self.run_dir = Path(run_dir)
+
+    def _on_training_start(self) -> None:
+        self._start = time.perf_counter()
+        self._file = open(self.run_dir / self.filename, "w", newline="")  # noqa: SIM115 - closed at the end
+        self._csv = csv.writer(self._file)
+        self._csv.writerow(self.columns)
+        self._tensorboard = next(
+            (f.writer for f in self.model.logger.output_formats if isinstance(f, TensorBoardOutputFormat)),
+            None,
+        )
+
+    def _write(self, row: dict[str, Any]) -> None:
+        row["wall_s"] = round(time.perf_counter() - self._start, 3)
+        self._csv.writerow(["" if row.get(c) is None else row[c] for c in self.columns])
+        self._file.flush()
+        if self._tensorboard is not None:
+            step = row[self.columns[0]]
+            for column in self.columns[2:-1]:
+                value = row.get(column)
+                if value is not None and math.isfinite(value):
+                    self._tensorboard.add_scalar(f"paper/{column}", value, step)
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_training_end(self) -> None:
+        self._file.close()
+        if self._tensorboard is not None:
+            self._tensorboard.flush()
+
+
+class EpisodeLogger(_CsvScalars):
+    """One ``episodes.csv`` row per finished training episode: score, reward and the paper's metrics.
+
+    score is the episode length and reward the sum of shaped rewards (from SB3's Monitor). loss and
+    accuracy are means over the gradient steps since the previous episode, when the algorithm
+    reports them (``drain_metrics``). q_value is the mean over the episode's states of max_a Q(s, a)
+    (or V(s)), computed with the network at the episode's end in one batched forward pass.
+    """
+
+    columns = EPISODE_COLUMNS
+    filename = "episodes.csv"
+
+    def __init__(self, run_dir: Path, drain_metrics: bool = True) -> None:
+        super().__init__(run_dir)
+        self.drain_metrics = drain_metrics
+
+    def _on_training_start(self) -> None:
+        super()._on_training_start()
+        self._episodes = 0
+        self._states: list[list[np.ndarray]] = [[] for _ in range(self.training_env.num_envs)]
+
+    def _on_step(self) -> bool:
+        last_obs = self.model._last_obs  # the observations the actions were chosen on
+        for index, done in enumerate(self.locals["dones"]):
+            self._states[index].append(last_obs[index])  # type: ignore[index]
+            if done:
+                self._log_episode(self.locals["infos"][index], np.stack(self._states[index]))
+                self._states[index] = []
+        return True
+
+    def _log_episode(self, info: dict[str, Any], states: np.ndarray) -> None:
+        self._episodes += 1
+        metrics = getattr(self.model, "paper_metrics", None)
+        drained = metrics.drain() if (self.drain_metrics and metrics is not None) else {}
+        values = state_values(self.model, states)
+        epsilon = getattr(self.model, "exploration_rate", None)
+        self._write(
+            {
+                "episode": self._episodes,
+                "timesteps": self.num_timesteps,
+                "score": int(info["episode"]["l"]),
+                "reward": float(info["episode"]["r"]),
+                "loss": drained.get("loss"),
+                "accuracy": drained.get("accuracy"),
+                "q_value": None if values is None else float(values.mean()),
+                "epsilon": None if epsilon is None else float(epsilon),
+            }
+        )
+
+
+class EpochLogger(_CsvScalars):
+    """One ``epochs.csv`` row per on-policy update: losses, mean value, approx KL, iterations run.
+
+    The losses come from what the algorithm logged with SB3's logger during ``train()``, so SB3's
+    PPO and TRPO fill the same columns as the paper's PPO where they have them; value is the mean
+    critic value over the epoch's rollout.
+    """
+
+    columns = EPOCH_COLUMNS
+    filename = "epochs.csv"
+    sb3_keys: ClassVar[dict[str, tuple[str, ...]]] = {
+        "policy_loss": ("train/policy_gradient_loss",),
+        "value_loss": ("train/value_loss",),
+        "approx_kl": ("train/approx_kl", "train/kl_divergence_loss"),
+        "actor_iterations": ("train/actor_iterations",),
+        "critic_iterations": ("train/critic_iterations",),
+    }
+
+    def _on_training_start(self) -> None:
+        super()._on_training_start()
+        self._epochs = 0
+        self._value: float | None = None
+
+    def _on_rollout_end(self) -> None:
+        self._value = float(self.model.rollout_buffer.values.mean())  # type: ignore[attr-defined]
+
+    def _log_epoch(self) -> None:
+        logged = self.model.logger.name_to_value
+        if self._value is None or not any(key in logged for keys in self.sb3_keys.values() for key in keys):
+            return  # no update since the last row
+        self._epochs += 1
+        row = {"epoch": self._epochs, "timesteps": self.num_timesteps, "value": self._value}
+        for column, keys in self.sb3_keys.items():
+            row[column] = next((logged[key] for key in keys if key in logged), None)
+        self._write(row)
+        self._value = None
+
+    def _on_rollout_start(self) -> None:
+        self._log_epoch()  # the update that followed the previous rollout
+
+    def _on_training_end(self) -> None:
+        self._log_epoch()
+        super()._on_training_end()
+
+
+class StopOnScore(BaseCallback):
+    """Stop training at the first episode whose score (length) reaches ``score``: the paper's rule."""
+
+    def __init__(self, score: float) -> None:
+        super().__init__()
+        self.score = score
+
+    def _on_step(self) -> bool:
+        return not any(
+            done and info["episode"]["l"] >= self.score
+            for done, info in zip(self.locals["dones"], self.locals["infos"], strict=True)
+        )
+
+
+class EpisodeProgressBar(ProgressBarCallback):
+    """SB3's progress bar counted in episodes, for experiments whose budget is episodes."""
+
+    def __init__(self, episodes: int) -> None:
+        super().__init__()
+        self.episodes = episodes
+
+    def _on_training_start(self) -> None:
+        self.pbar = tqdm(total=self.episodes, unit="episode", dynamic_ncols=True)
+
+    def _on_step(self) -> bool:
+        finished = int(np.sum(self.locals["dones"]))
+        if finished:
+            self.pbar.update(finished)
+        return True

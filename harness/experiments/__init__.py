@@ -1,0 +1,1 @@
+"""The experiments: one YAML file each in this folder (data, not code)."""

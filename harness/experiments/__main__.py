@@ -1,0 +1,25 @@
+"""``python -m harness.experiments``: list the experiments with a one-line description each."""
+
+from __future__ import annotations
+
+import sys
+
+from harness.config import list_experiments, load_experiment
+from harness.errors import ArgumentParser, run_cli
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = ArgumentParser(prog="python -m harness.experiments", description=__doc__)
+    parser.parse_args(argv)
+    names = list_experiments()
+    width = max(map(len, names))
+    for name in names:
+        config = load_experiment(name)
+        paper = config.get("paper_score")
+        paper_text = f"  [paper: {paper}]" if paper is not None else ""
+        print(f"{name:<{width}}  {config['method']:<12}  {config['description']}{paper_text}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_cli("python -m harness.experiments", main))

@@ -1,0 +1,35 @@
+# The paper's best Double DQN (SPEC.md: row ddqn-v2): Adam without AMSGrad, hard target update.
+description: Double DQN, 4-512-256-64-2, Adam lr 1e-3, hard target update per episode, 100 episodes
+method: ddqn
+paper_score: 500.0
+env:
+  id: CartPole-v1
+  terminal_reward: -100
+policy:
+  net_arch: [512, 256, 64]
+  activation: relu
+  init: he_uniform
+  optimizer: adam
+  # SPEC gives lr 1e-3, beta1 0.9, beta2 0.999, no AMSGrad; eps is Keras's default 1e-7 (torch's is 1e-8).
+  optimizer_kwargs: {betas: [0.9, 0.999], eps: 1.0e-7, amsgrad: false}
+algo:
+  target_mode: double
+  target_update_interval: episode
+  tau: 1.0
+  learning_rate: 1.0e-3
+  gamma: 0.95
+  buffer_size: 2000
+  learning_starts: 999
+  batch_size: 32
+  train_freq: 1
+  gradient_steps: 1
+  loss: mse
+  max_grad_norm: null
+  exploration_initial_eps: 1.0
+  exploration_final_eps: 0.01
+  exploration_decay: 0.999
+budget:
+  episodes: 100               # the paper reached 500 after 93 episodes
+  stop_score: 500
+test:
+  episodes: 100

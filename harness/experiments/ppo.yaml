@@ -1,0 +1,29 @@
+# The paper's PPO (SPEC.md: section PPO), after the keras.io PPO example it follows.
+description: PPO, separate 64-64 tanh actor and critic, two Adams, 80/80 full-batch iterations, 100 x 400 steps
+method: ppo
+paper_score: 500.0
+env:
+  id: CartPole-v1
+  terminal_reward: 0          # 0 on the terminating step; truncation at 500 keeps +1 and bootstraps
+policy:
+  net_arch: {pi: [64, 64], vf: [64, 64]}   # two separate networks (no shared layers)
+  activation: tanh
+  init: glorot_uniform        # Keras Dense default, zero biases
+  optimizer: adam
+  optimizer_kwargs: {eps: 1.0e-7}          # Keras's Adam epsilon (SB3's PPO default is 1e-5)
+algo:
+  learning_rate: 3.0e-4       # the actor's Adam
+  vf_learning_rate: 1.0e-3    # the critic's Adam
+  n_steps: 400                # steps per epoch (rollout)
+  gamma: 0.99
+  gae_lambda: 0.97
+  normalize_advantage: true   # over the whole rollout, as the reference code
+  clip_range: 0.2
+  n_epochs: 80                # actor iterations per epoch, full batch
+  target_kl: 0.01             # actor iterations stop once approx KL > 1.5 * 0.01
+  vf_n_epochs: 80             # critic iterations per epoch, always all of them
+  ent_coef: 0.0               # no entropy bonus
+budget:
+  timesteps: 40000            # 100 epochs x 400 steps; no stop rule
+test:
+  episodes: 100

@@ -1,0 +1,126 @@
+"""``python -m harness.train EXPERIMENT``: train one seed of an experiment into its run folder."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList, StopTrainingOnMaxEpisodes
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+
+from harness.callbacks import EpisodeLogger, EpisodeProgressBar, EpochLogger, StopOnScore
+from harness.config import dump_config, load_experiment
+from harness.envs import make_vec_env
+from harness.errors import ArgumentParser, HarnessError, run_cli
+from harness.registry import build_model
+from harness.rundir import default_run_dir, prepare_run_dir, set_status, write_atomic
+
+MAX_SEED = 999_999  # test episodes use seeds from 1,000,000 up (harness.evaluate)
+
+
+def _budget(config: dict[str, Any]) -> tuple[int, list[BaseCallback]]:
+    """Total timesteps for SB3's learn() and the callbacks that end training earlier."""
+    budget = config["budget"]
+    callbacks: list[BaseCallback] = []
+    if budget.get("episodes"):
+        max_steps = gym.spec(config["env"]["id"]).max_episode_steps or 10_000
+        total = budget["episodes"] * max_steps * config["env"]["n_envs"]  # an upper bound; episodes stop it
+        callbacks.append(StopTrainingOnMaxEpisodes(budget["episodes"]))
+    else:
+        total = budget["timesteps"]
+    if budget.get("stop_score"):
+        callbacks.append(StopOnScore(budget["stop_score"]))
+    return total, callbacks
+
+
+def train(
+    config: dict[str, Any],
+    seed: int,
+    run_dir: Path,
+    *,
+    force: bool = False,
+    progress_bar: bool = True,
+    device: str = "cpu",
+) -> Path:
+    """Train ``config`` with ``seed`` into ``run_dir`` (config, episodes.csv, model.zip, events, status)."""
+    if not 0 <= seed <= MAX_SEED:
+        raise HarnessError(
+            f"--seed must be in 0..{MAX_SEED} (higher seeds are the test episodes'), got {seed}"
+        )
+    run_dir = Path(run_dir)
+    prepare_run_dir(run_dir, force=force)
+    write_atomic(run_dir / "config.yaml", dump_config({**config, "seed": seed}))
+    set_status(run_dir, "running")
+    try:
+        env = make_vec_env(config, seed)
+        model = build_model(config, env, seed, device=device)
+        model.set_logger(configure(str(run_dir), ["tensorboard"]))
+        total, callbacks = _budget(config)
+        on_policy = isinstance(model, OnPolicyAlgorithm)
+        callbacks.append(EpisodeLogger(run_dir, drain_metrics=not on_policy))
+        if on_policy:
+            callbacks.append(EpochLogger(run_dir))
+        episodes = config["budget"].get("episodes")
+        if progress_bar and episodes:
+            callbacks.append(EpisodeProgressBar(episodes))
+        model.learn(total, callback=CallbackList(callbacks), progress_bar=progress_bar and not episodes)
+        model.save(run_dir / "model.zip")
+        model.logger.close()
+        env.close()
+    except KeyboardInterrupt:
+        set_status(run_dir, "failed", "interrupted")
+        raise
+    except Exception as error:
+        set_status(run_dir, "failed", f"{type(error).__name__}: {error}")
+        raise
+    set_status(run_dir, "done")
+    return run_dir
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = ArgumentParser(prog="python -m harness.train", description=__doc__)
+    parser.add_argument(
+        "experiment", help="an experiment name (python -m harness.experiments) or a YAML path"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    parser.add_argument("--run-dir", type=Path, help="output folder (default runs/EXPERIMENT/seed-N)")
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key, e.g. --set algo.learning_rate=1e-3 (repeatable)",
+    )
+    parser.add_argument("--force", action="store_true", help="overwrite a finished run in the run folder")
+    parser.add_argument("--no-test", action="store_true", help="skip the test episodes after training")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    parser.add_argument("--device", default="cpu", help="torch device: cpu (default), cuda or auto")
+    parser.add_argument("--threads", type=int, help="torch CPU threads (default: torch's choice)")
+    args = parser.parse_args(argv)
+    config = load_experiment(args.experiment, args.overrides)
+    if args.threads:
+        th.set_num_threads(args.threads)
+    run_dir = args.run_dir or default_run_dir(config["name"], args.seed)
+    start = time.perf_counter()
+    train(config, args.seed, run_dir, force=args.force, progress_bar=not args.no_progress, device=args.device)
+    wall = time.perf_counter() - start
+    print(f"{config['name']} seed {args.seed}: trained in {wall:.1f} s -> {run_dir}")
+    if not args.no_test:
+        from harness.evaluate import evaluate
+
+        result = evaluate(run_dir, device=args.device)
+        print(
+            f"test: {result['mean']:.2f} ± {result['std']:.2f} over {result['episodes']} episodes "
+            f"(min {result['min']}, max {result['max']}); paper: {config.get('paper_score')}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_cli("python -m harness.train", main))

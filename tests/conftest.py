@@ -1,0 +1,32 @@
+"""Shared fixtures: real SB3 models on real CartPole, built from the project's own experiment YAMLs."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+
+import pytest
+from stable_baselines3.common.logger import Logger
+
+from harness.config import load_experiment
+from harness.envs import make_vec_env
+from harness.registry import build_model
+
+
+def build(experiment: str, *overrides: str, seed: int = 0):
+    """A model of ``experiment`` (with ``--set`` style overrides) on its vectorised env."""
+    config = load_experiment(experiment, overrides)
+    model = build_model(config, make_vec_env(config, seed), seed)
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
+
+
+@pytest.fixture
+def small_dqn():
+    """A paper DQN with a small network, so tests run fast; the settings under test are unchanged."""
+
+    def make(experiment: str = "ddqn-initial", *overrides: str):
+        return build(experiment, "policy.net_arch=[32, 32]", *overrides)
+
+    return make
