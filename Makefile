@@ -39,6 +39,7 @@ tensorboard: install
 
 bench: install
 	$(PY) bench/bench_dqn.py
+	$(PY) bench/bench_ppo.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -14,6 +15,8 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, ProgressBarCallback
 from stable_baselines3.common.logger import TensorBoardOutputFormat
 from tqdm.auto import tqdm
+
+from harness.episodes import EVAL_SEED_BASE, held_out_seeds, run_episodes
 
 EPISODE_COLUMNS = (
     "episode",
@@ -219,3 +222,47 @@ class EpisodeProgressBar(ProgressBarCallback):
         if finished:
             self.pbar.update(finished)
         return True
+
+
+class PeriodicEval(BaseCallback):
+    """Every ``every`` env steps, greedy episodes on evaluation seeds (disjoint from training and test).
+
+    Each result is ``{"timesteps", "wall_s", "mean"}``, where wall_s is training time with the
+    evaluations themselves left out. ``on_result`` may return False to stop training (pruning).
+    Greedy prediction draws no random numbers, so evaluating does not change the training run.
+    """
+
+    def __init__(
+        self,
+        config: dict[str, Any],
+        every: int,
+        episodes: int = 5,
+        on_result: Callable[[dict[str, float]], bool] | None = None,
+    ) -> None:
+        super().__init__()
+        self.config, self.every, self.episodes, self.on_result = config, every, episodes, on_result
+        self.results: list[dict[str, float]] = []
+
+    def _on_training_start(self) -> None:
+        self._start = time.perf_counter()
+        self._eval_seconds = 0.0
+        self._next = self.every
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps < self._next:
+            return True
+        self._next += self.every
+        begin = time.perf_counter()
+        scores = run_episodes(self.model, self.config, held_out_seeds(self.episodes, EVAL_SEED_BASE))
+        self._eval_seconds += time.perf_counter() - begin
+        result = {
+            "timesteps": self.num_timesteps,
+            "wall_s": time.perf_counter() - self._start - self._eval_seconds,
+            "mean": float(np.mean(scores)),
+        }
+        self.results.append(result)
+        return True if self.on_result is None else bool(self.on_result(result))
+
+    def first_reaching(self, score: float) -> dict[str, float] | None:
+        """The first evaluation whose mean reached ``score``, if any."""
+        return next((r for r in self.results if r["mean"] >= score), None)

@@ -5,58 +5,14 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Any
 
 import numpy as np
-from gymnasium.wrappers import RecordVideo
-from stable_baselines3.common.vec_env import DummyVecEnv, VecFrameStack
 
 from harness.config import load_config_file
-from harness.envs import make_env
+from harness.episodes import held_out_seeds, run_episodes
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.registry import load_model
 from harness.rundir import read_status, write_atomic
-
-TEST_SEED_BASE = 1_000_000  # training seeds are below this (harness.train.MAX_SEED)
-
-
-def held_out_seeds(episodes: int) -> list[int]:
-    """One reset seed per test episode, the same for every run, disjoint from training seeds."""
-    return [TEST_SEED_BASE + i for i in range(episodes)]
-
-
-def _test_env(config: dict[str, Any], video_dir: Path | None) -> DummyVecEnv | VecFrameStack:
-    def make() -> Any:
-        if video_dir is None:
-            return make_env(config)
-        env = make_env(config, render_mode="rgb_array")
-        # Only the first test episode is filmed (SB3's auto-reset counts as an episode start too).
-        return RecordVideo(
-            env, str(video_dir), episode_trigger=lambda episode: episode == 0, name_prefix="test"
-        )
-
-    vec_env = DummyVecEnv([make])
-    frame_stack = config["env"]["frame_stack"]
-    return VecFrameStack(vec_env, frame_stack) if frame_stack > 1 else vec_env
-
-
-def run_episodes(
-    model: Any, config: dict[str, Any], seeds: list[int], video_dir: Path | None = None
-) -> list[int]:
-    """Scores (episode lengths) of greedy episodes, one per reset seed."""
-    env = _test_env(config, video_dir)
-    scores = []
-    for seed in seeds:
-        env.seed(seed)
-        obs = env.reset()
-        steps, done = 0, False
-        while not done:
-            action, _ = model.predict(obs, deterministic=True)
-            obs, _, dones, _ = env.step(action)
-            steps, done = steps + 1, bool(dones[0])
-        scores.append(steps)
-    env.close()
-    return scores
 
 
 def evaluate(run_dir: Path, episodes: int | None = None, video: bool = False, device: str = "cpu") -> dict:

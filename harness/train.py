@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -16,11 +17,10 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from harness.callbacks import EpisodeLogger, EpisodeProgressBar, EpochLogger, StopOnScore
 from harness.config import dump_config, load_experiment
 from harness.envs import make_vec_env
+from harness.episodes import MAX_TRAIN_SEED
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.registry import build_model
 from harness.rundir import default_run_dir, prepare_run_dir, set_status, write_atomic
-
-MAX_SEED = 999_999  # test episodes use seeds from 1,000,000 up (harness.evaluate)
 
 
 def _budget(config: dict[str, Any]) -> tuple[int, list[BaseCallback]]:
@@ -46,11 +46,12 @@ def train(
     force: bool = False,
     progress_bar: bool = True,
     device: str = "cpu",
+    callbacks: Sequence[BaseCallback] = (),
 ) -> Path:
     """Train ``config`` with ``seed`` into ``run_dir`` (config, episodes.csv, model.zip, events, status)."""
-    if not 0 <= seed <= MAX_SEED:
+    if not 0 <= seed <= MAX_TRAIN_SEED:
         raise HarnessError(
-            f"--seed must be in 0..{MAX_SEED} (higher seeds are the test episodes'), got {seed}"
+            f"--seed must be in 0..{MAX_TRAIN_SEED} (higher seeds are the test episodes'), got {seed}"
         )
     run_dir = Path(run_dir)
     prepare_run_dir(run_dir, force=force)
@@ -60,15 +61,15 @@ def train(
         env = make_vec_env(config, seed)
         model = build_model(config, env, seed, device=device)
         model.set_logger(configure(str(run_dir), ["tensorboard"]))
-        total, callbacks = _budget(config)
+        total, stops = _budget(config)
         on_policy = isinstance(model, OnPolicyAlgorithm)
-        callbacks.append(EpisodeLogger(run_dir, drain_metrics=not on_policy))
+        hooks = [*stops, *callbacks, EpisodeLogger(run_dir, drain_metrics=not on_policy)]
         if on_policy:
-            callbacks.append(EpochLogger(run_dir))
+            hooks.append(EpochLogger(run_dir))
         episodes = config["budget"].get("episodes")
         if progress_bar and episodes:
-            callbacks.append(EpisodeProgressBar(episodes))
-        model.learn(total, callback=CallbackList(callbacks), progress_bar=progress_bar and not episodes)
+            hooks.append(EpisodeProgressBar(episodes))
+        model.learn(total, callback=CallbackList(hooks), progress_bar=progress_bar and not episodes)
         model.save(run_dir / "model.zip")
         model.logger.close()
         env.close()

@@ -1,0 +1,55 @@
+"""Greedy episodes on held-out reset seeds: the test protocol, and periodic evaluation during training."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from gymnasium.wrappers import RecordVideo
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecFrameStack
+
+from harness.envs import make_env
+
+TEST_SEED_BASE = 1_000_000  # final test episodes (harness.evaluate)
+EVAL_SEED_BASE = 2_000_000  # periodic evaluations during training and tuning, disjoint from the test's
+MAX_TRAIN_SEED = TEST_SEED_BASE - 1
+
+
+def held_out_seeds(episodes: int, base: int = TEST_SEED_BASE) -> list[int]:
+    """One reset seed per episode, the same for every run, disjoint from the training seeds."""
+    return [base + i for i in range(episodes)]
+
+
+def _episode_env(config: dict[str, Any], video_dir: Path | None) -> VecEnv:
+    def make() -> Any:
+        if video_dir is None:
+            return make_env(config)
+        env = make_env(config, render_mode="rgb_array")
+        # Only the first episode is filmed (SB3's auto-reset counts as an episode start too).
+        return RecordVideo(
+            env, str(video_dir), episode_trigger=lambda episode: episode == 0, name_prefix="test"
+        )
+
+    vec_env: VecEnv = DummyVecEnv([make])
+    frame_stack = config["env"]["frame_stack"]
+    return VecFrameStack(vec_env, frame_stack) if frame_stack > 1 else vec_env
+
+
+def run_episodes(
+    model: BaseAlgorithm, config: dict[str, Any], seeds: list[int], video_dir: Path | None = None
+) -> list[int]:
+    """Scores (episode lengths) of greedy episodes (argmax Q / most probable action), one per seed."""
+    env = _episode_env(config, video_dir)
+    scores = []
+    for seed in seeds:
+        env.seed(seed)
+        obs = env.reset()
+        steps, done = 0, False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)  # type: ignore[arg-type]
+            obs, _, dones, _ = env.step(action)
+            steps, done = steps + 1, bool(dones[0])
+        scores.append(steps)
+    env.close()
+    return scores
