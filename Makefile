@@ -3,9 +3,8 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 TORCH ?= torch==2.13.0
 export SDL_VIDEODRIVER ?= dummy
-PAPER_EXPERIMENTS := dqn-initial ddqn-initial dueling-initial dqn-v2 ddqn-v2 ppo
 
-.PHONY: install test lint format reproduce tensorboard bench clean
+.PHONY: install test lint format reproduce report tensorboard bench clean
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -27,12 +26,12 @@ format: install
 test: lint
 	$(PY) -m pytest
 
-# Seed 0 of each paper experiment, trained and tested; finished runs are kept.
+# The paper's whole comparison (README): every experiment x seeds, resumable, then results/.
 reproduce: install
-	@for exp in $(PAPER_EXPERIMENTS); do \
-	  if [ "$$(head -n1 runs/$$exp/seed-0/status 2>/dev/null)" = done ]; then echo "$$exp: done, kept"; \
-	  else $(PY) -m harness.train $$exp --seed 0 || exit $$?; fi; \
-	done
+	$(PY) -m harness.reproduce $(ARGS)
+
+report: install
+	$(PY) -m harness.report
 
 tensorboard: install
 	$(VENV)/bin/tensorboard --logdir runs

@@ -1,0 +1,192 @@
+"""``python -m harness.report [RUNS_DIR]``: tables and figures in results/ from the run folders alone."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from harness.config import load_config_file
+from harness.errors import ArgumentParser, HarnessError, run_cli
+from harness.rundir import RUNS_DIR, read_status, write_atomic
+
+RESULTS_DIR = Path("results")
+CURVES = ("loss", "score", "q_value", "reward", "accuracy")  # the paper's figures 2-11
+SUMMARY_COLUMNS = (
+    "experiment",
+    "method",
+    "paper_score",
+    "seeds",
+    "mean",
+    "ci_low",
+    "ci_high",
+    "iqm",
+    "per_seed",
+    "frac_500",
+    "episodes_to_500",
+    "timesteps_to_500",
+    "reached_500",
+    "wall_s",
+)
+
+
+def collect(runs_dir: Path) -> dict[str, list[dict[str, Any]]]:
+    """Finished, tested runs by experiment: {name: [{seed, config, test, episodes, run_dir}, ...]}."""
+    found: dict[str, list[dict[str, Any]]] = {}
+    for run_dir in sorted(runs_dir.glob("*/seed-*")):
+        if read_status(run_dir) != "done" or not (run_dir / "test.json").is_file():
+            continue
+        config = load_config_file(run_dir / "config.yaml")
+        found.setdefault(run_dir.parent.name, []).append(
+            {
+                "seed": int(run_dir.name.removeprefix("seed-")),
+                "config": config,
+                "test": json.loads((run_dir / "test.json").read_text()),
+                "episodes": pd.read_csv(run_dir / "episodes.csv"),
+                "run_dir": run_dir,
+            }
+        )
+    for runs in found.values():
+        runs.sort(key=lambda run: run["seed"])
+    return found
+
+
+def mean_ci(scores: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:
+    """Percentile bootstrap CI of the mean over seeds (scipy; with one task, the stratified bootstrap)."""
+    if len(scores) < 2:
+        return float("nan"), float("nan")
+    if np.all(scores == scores[0]):
+        return float(scores[0]), float(scores[0])
+    result = stats.bootstrap(
+        (scores,),
+        np.mean,
+        confidence_level=confidence,
+        n_resamples=10_000,
+        method="percentile",
+        rng=np.random.default_rng(0),
+    )
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
+def iqm(scores: np.ndarray) -> float:
+    """Interquartile mean: the mean of the middle 50% (scipy's 25% trimmed mean)."""
+    return float(stats.trim_mean(scores, 0.25))
+
+
+def first_500(episodes: pd.DataFrame) -> tuple[int, int] | None:
+    """(episode, timesteps) of the first training episode that scored 500, if any."""
+    hits = episodes[episodes["score"] >= 500]
+    return None if hits.empty else (int(hits["episode"].iloc[0]), int(hits["timesteps"].iloc[0]))
+
+
+def summarise(name: str, runs: list[dict[str, Any]]) -> dict[str, Any]:
+    scores = np.array([run["test"]["mean"] for run in runs], dtype=float)
+    low, high = mean_ci(scores)
+    reached = [hit for run in runs if (hit := first_500(run["episodes"]))]
+    return {
+        "experiment": name,
+        "method": runs[0]["config"]["method"],
+        "paper_score": runs[0]["config"].get("paper_score"),
+        "seeds": len(runs),
+        "mean": float(scores.mean()),
+        "ci_low": low,
+        "ci_high": high,
+        "iqm": iqm(scores),
+        "per_seed": " ".join(f"{s:.1f}" for s in scores),
+        "frac_500": float(np.mean(scores >= 500)),
+        "episodes_to_500": float(np.mean([e for e, _ in reached])) if reached else None,
+        "timesteps_to_500": float(np.mean([t for _, t in reached])) if reached else None,
+        "reached_500": len(reached),
+        "wall_s": float(np.mean([run["episodes"]["wall_s"].iloc[-1] for run in runs])),
+    }
+
+
+def _fmt(value: Any, digits: int = 1) -> str:
+    if value is None or (isinstance(value, float) and np.isnan(value)):
+        return "-"
+    return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
+
+
+def results_markdown(summary: pd.DataFrame, found: dict[str, list[dict[str, Any]]], results_dir: Path) -> str:
+    lines = [
+        "# Results",
+        "",
+        "Test score: mean over seeds of each run's 100 greedy test episodes; CI: 95% percentile bootstrap "
+        "over seeds; IQM: interquartile mean over seeds. To 500: the first training episode scoring 500 "
+        "(mean over the seeds that reached it).",
+        "",
+        "| experiment | paper | ours (mean) | 95% CI | IQM | seeds at 500 | per-seed | episodes to 500 "
+        "| timesteps to 500 | wall s/run | video |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row in summary.to_dict("records"):
+        videos = sorted((found[row["experiment"]][0]["run_dir"] / "videos").glob("*.mp4"))
+        video = (
+            f"[seed {found[row['experiment']][0]['seed']}]({os.path.relpath(videos[0], results_dir)})"
+            if videos
+            else "-"
+        )
+        lines.append(
+            f"| {row['experiment']} | {_fmt(row['paper_score'], 2)} | {row['mean']:.1f} "
+            f"| [{_fmt(row['ci_low'])}, {_fmt(row['ci_high'])}] | {row['iqm']:.1f} "
+            f"| {round(row['frac_500'] * row['seeds'])}/{row['seeds']} | {row['per_seed']} "
+            f"| {_fmt(row['episodes_to_500'], 0)} ({row['reached_500']}/{row['seeds']}) "
+            f"| {_fmt(row['timesteps_to_500'], 0)} | {row['wall_s']:.0f} | {video} |"
+        )
+    lines += [
+        "",
+        "Figures: "
+        + ", ".join(f"[{p.stem}](figures/{p.name})" for p in sorted((results_dir / "figures").glob("*.png"))),
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def report(runs_dir: Path = RUNS_DIR, results_dir: Path = RESULTS_DIR) -> pd.DataFrame:
+    """Write summary.csv, RESULTS.md and figures/ for every finished, tested run under ``runs_dir``."""
+    from harness.figures import learning_curves, performance_profile  # matplotlib only when reporting
+
+    runs_dir, results_dir = Path(runs_dir), Path(results_dir)
+    if not runs_dir.is_dir():
+        raise HarnessError(f"{runs_dir} does not exist; train something first (make reproduce)")
+    found = collect(runs_dir)
+    if not found:
+        raise HarnessError(f"{runs_dir} holds no finished, tested runs; run make reproduce first")
+    summary = pd.DataFrame([summarise(name, runs) for name, runs in found.items()], columns=SUMMARY_COLUMNS)
+    # The paper's experiments first, then the rest; the rows' order does not depend on the folders'.
+    summary["_paper"] = summary["paper_score"].isna()
+    summary = summary.sort_values(["_paper", "experiment"]).drop(columns="_paper").reset_index(drop=True)
+    (results_dir / "figures").mkdir(parents=True, exist_ok=True)
+    for metric in CURVES:
+        learning_curves(found, metric, results_dir / "figures" / f"{metric}.png")
+    performance_profile(found, results_dir / "figures" / "performance_profile.png")
+    write_atomic(results_dir / "summary.csv", summary.to_csv(index=False))
+    write_atomic(results_dir / "RESULTS.md", results_markdown(summary, found, results_dir))
+    return summary
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = ArgumentParser(prog="python -m harness.report", description=__doc__)
+    parser.add_argument(
+        "runs_dir", nargs="?", type=Path, default=RUNS_DIR, help="run folders (default runs/)"
+    )
+    parser.add_argument("--out", type=Path, default=RESULTS_DIR, help="output folder (default results/)")
+    args = parser.parse_args(argv)
+    summary = report(args.runs_dir, args.out)
+    print(
+        summary[["experiment", "paper_score", "seeds", "mean", "ci_low", "ci_high", "frac_500"]].to_string(
+            index=False
+        )
+    )
+    print(f"wrote {args.out / 'RESULTS.md'}, {args.out / 'summary.csv'} and {args.out / 'figures'}/")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(run_cli("python -m harness.report", main))
