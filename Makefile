@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 TORCH ?= torch==2.13.0
 export SDL_VIDEODRIVER ?= dummy
 
-.PHONY: install test lint format reproduce report tensorboard bench clean
+.PHONY: install test lint format postgres reproduce report tensorboard tune dashboard bench clean
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -23,7 +23,14 @@ format: install
 	$(PY) -m ruff format .
 	$(PY) -m ruff check --fix .
 
-test: lint
+# PostgreSQL for the distributed-study tests: installed when missing and we are root with apt.
+postgres:
+	@command -v initdb >/dev/null 2>&1 || ls /usr/lib/postgresql/*/bin/initdb >/dev/null 2>&1 || \
+	  { if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	      apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq postgresql >/dev/null; \
+	    else echo "postgresql missing and not installable here: its tests will skip"; fi; }
+
+test: lint postgres
 	$(PY) -m pytest
 
 # The paper's whole comparison (README): every experiment x seeds, resumable, then results/.
@@ -36,9 +43,20 @@ report: install
 tensorboard: install
 	$(VENV)/bin/tensorboard --logdir runs
 
+# make tune METHOD=ddqn [ARGS="--trials 40 --jobs 2"]
+tune: install
+	$(PY) -m harness.tune $(METHOD) $(ARGS)
+
+# make dashboard [STUDY=ddqn]: optuna-dashboard on the study's journal (or STORAGE=postgresql://...)
+STUDY ?= ddqn
+dashboard: install
+	$(PY) -m pip install -q optuna-dashboard
+	$(VENV)/bin/optuna-dashboard $(or $(STORAGE),runs/studies/$(STUDY)/journal.log)
+
 bench: install
 	$(PY) bench/bench_dqn.py
 	$(PY) bench/bench_ppo.py
+	$(PY) bench/bench_tune.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

@@ -228,8 +228,10 @@ class PeriodicEval(BaseCallback):
     """Every ``every`` env steps, greedy episodes on evaluation seeds (disjoint from training and test).
 
     Each result is ``{"timesteps", "wall_s", "mean"}``, where wall_s is training time with the
-    evaluations themselves left out. ``on_result`` may return False to stop training (pruning).
-    Greedy prediction draws no random numbers, so evaluating does not change the training run.
+    evaluations themselves left out. ``on_result(result, model)`` may return False to stop training
+    (pruning). With ``final``, the model is evaluated once more when training ends between two
+    scheduled evaluations. Greedy prediction draws no random numbers, so evaluating does not change
+    the training run.
     """
 
     def __init__(
@@ -237,21 +239,21 @@ class PeriodicEval(BaseCallback):
         config: dict[str, Any],
         every: int,
         episodes: int = 5,
-        on_result: Callable[[dict[str, float]], bool] | None = None,
+        on_result: Callable[[dict[str, float], BaseAlgorithm], bool] | None = None,
+        final: bool = False,
     ) -> None:
         super().__init__()
         self.config, self.every, self.episodes, self.on_result = config, every, episodes, on_result
+        self.final = final
         self.results: list[dict[str, float]] = []
+        self.stopped = False
 
     def _on_training_start(self) -> None:
         self._start = time.perf_counter()
         self._eval_seconds = 0.0
         self._next = self.every
 
-    def _on_step(self) -> bool:
-        if self.num_timesteps < self._next:
-            return True
-        self._next += self.every
+    def _evaluate(self) -> dict[str, float]:
         begin = time.perf_counter()
         scores = run_episodes(self.model, self.config, held_out_seeds(self.episodes, EVAL_SEED_BASE))
         self._eval_seconds += time.perf_counter() - begin
@@ -261,7 +263,20 @@ class PeriodicEval(BaseCallback):
             "mean": float(np.mean(scores)),
         }
         self.results.append(result)
-        return True if self.on_result is None else bool(self.on_result(result))
+        return result
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps < self._next:
+            return True
+        self._next += self.every
+        result = self._evaluate()
+        self.stopped = self.on_result is not None and not self.on_result(result, self.model)
+        return not self.stopped
+
+    def _on_training_end(self) -> None:
+        last = self.results[-1]["timesteps"] if self.results else 0
+        if self.final and not self.stopped and self.num_timesteps > last:
+            self._evaluate()
 
     def first_reaching(self, score: float) -> dict[str, float] | None:
         """The first evaluation whose mean reached ``score``, if any."""

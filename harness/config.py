@@ -13,7 +13,7 @@ import yaml
 from harness.errors import HarnessError
 
 EXPERIMENTS_DIR = Path(__file__).parent / "experiments"
-SECTIONS = ("description", "method", "paper_score", "env", "policy", "algo", "budget", "test", "source")
+SECTIONS = ("description", "method", "paper_score", "env", "policy", "algo", "budget", "test", "provenance")
 REQUIRED = ("description", "method", "env", "algo", "budget")
 OBSERVATIONS = ("state",)  # "pixels" arrives with the pixel wrappers
 

@@ -33,3 +33,6 @@ def small_dqn():
         return build(experiment, "policy.net_arch=[32, 32]", *overrides)
 
     return make
+
+
+from tests.postgres import postgres_url  # noqa: E402, F401 - a session fixture for the tuning tests

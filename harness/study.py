@@ -1,0 +1,234 @@
+"""Study definitions (``studies/METHOD.yaml``) and the trial objective: periodic evaluations, pruned.
+
+A study file names a base experiment, the trial budget and evaluation schedule, and a search space:
+
+    space:
+      algo.learning_rate: {type: float, low: 1.0e-4, high: 3.0e-3, log: true}
+      algo.batch_size: {type: categorical, choices: [32, 64, 128]}
+      policy.net_arch: {type: categorical, choices: {"64x64": [64, 64], "256x256": [256, 256]}}
+      optimizer:            # no dot: a bundle, each choice sets several keys
+        type: categorical
+        choices: {adam: {policy.optimizer: adam}, rmsprop: {policy.optimizer: rmsprop}}
+
+Objective: the mean of the periodic greedy evaluation scores (5 episodes on evaluation seeds,
+disjoint from training and test seeds) at every ``eval_every`` env steps up to the budget. Once
+training stops (the stop-at-500 rule), the final model's evaluation fills the remaining slots. So
+500 is the best value, reached only by a trial that scores 500 from its first evaluation on; a trial
+that reaches 500 early and keeps it scores higher than one that gets there late.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import optuna
+import torch as th
+
+from harness.callbacks import PeriodicEval
+from harness.config import apply_overrides, load_experiment, parse_yaml
+from harness.errors import HarnessError
+from harness.registry import METHODS
+
+STUDIES_DIR = Path(__file__).resolve().parent.parent / "studies"
+PARAM_TYPES = ("float", "int", "categorical")
+
+
+@dataclass(frozen=True)
+class StudyDef:
+    method: str
+    base: str
+    budget: dict[str, Any]
+    eval_every: int
+    eval_episodes: int
+    space: dict[str, dict[str, Any]]
+    pruner: dict[str, int]
+    source: str
+
+    @property
+    def n_evals(self) -> int:
+        return max(1, int(self.budget["timesteps"]) // self.eval_every)
+
+
+def _check_param(source: str, name: str, spec: Any) -> None:
+    where = f"{source}: space.{name}"
+    if not isinstance(spec, dict) or spec.get("type") not in PARAM_TYPES:
+        raise HarnessError(f"{where}: needs type, one of {PARAM_TYPES}")
+    if spec["type"] in ("float", "int"):
+        low, high = spec.get("low"), spec.get("high")
+        if (
+            not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (low, high))
+            or low >= high
+        ):
+            raise HarnessError(f"{where}: needs numeric low < high, got low={low!r} high={high!r}")
+        if spec.get("log") and low <= 0:
+            raise HarnessError(f"{where}: a log scale needs low > 0, got {low!r}")
+        unknown = set(spec) - {"type", "low", "high", "log", "step"}
+    else:
+        choices = spec.get("choices")
+        if not isinstance(choices, (list, dict)) or not choices:
+            raise HarnessError(f"{where}: needs choices, a non-empty list or a mapping of label to value")
+        if "." not in name and not (
+            isinstance(choices, dict) and all(isinstance(v, dict) for v in choices.values())
+        ):
+            raise HarnessError(
+                f"{where}: a bundle (a name without a dot) needs choices label: {{key: value}}"
+            )
+        unknown = set(spec) - {"type", "choices"}
+    if unknown:
+        raise HarnessError(f"{where}: unknown field {sorted(unknown)[0]!r}")
+
+
+def load_study(method: str, path: Path | None = None) -> StudyDef:
+    """Parse and check ``studies/METHOD.yaml``; every error names the file and the key."""
+    if path is None:
+        given = Path(method)
+        path = (
+            given if given.suffix in (".yaml", ".yml") and given.is_file() else STUDIES_DIR / f"{method}.yaml"
+        )
+    if not path.is_file():
+        known = ", ".join(sorted(p.stem for p in STUDIES_DIR.glob("*.yaml")))
+        raise HarnessError(f"unknown METHOD {method!r}: no {path}; known: {known}")
+    source = str(path)
+    data = parse_yaml(path.read_text(), source)
+    if not isinstance(data, dict):
+        raise HarnessError(f"{source}: a study must be a YAML mapping")
+    allowed = {"method", "base", "trial", "space", "pruner"}
+    for key in data:
+        if key not in allowed:
+            raise HarnessError(f"{source}: unknown key {key!r}; allowed: {', '.join(sorted(allowed))}")
+    for key in ("method", "base", "trial", "space"):
+        if key not in data:
+            raise HarnessError(f"{source}: missing required key {key!r}")
+    if data["method"] not in METHODS:
+        raise HarnessError(f"{source}: method must be one of {', '.join(METHODS)}, got {data['method']!r}")
+    trial = data["trial"]
+    if not isinstance(trial, dict) or not isinstance(trial.get("budget", {}).get("timesteps"), int):
+        raise HarnessError(f"{source}: trial.budget.timesteps must be an integer (the evaluation schedule)")
+    for key in ("eval_every", "eval_episodes"):
+        if not isinstance(trial.get(key), int) or trial[key] <= 0:
+            raise HarnessError(f"{source}: trial.{key} must be a positive integer, got {trial.get(key)!r}")
+    if not isinstance(data["space"], dict) or not data["space"]:
+        raise HarnessError(f"{source}: space must be a non-empty mapping of parameters")
+    for name, spec in data["space"].items():
+        _check_param(source, name, spec)
+    study = StudyDef(
+        data["method"],
+        data["base"],
+        trial["budget"],
+        trial["eval_every"],
+        trial["eval_episodes"],
+        data["space"],
+        data.get("pruner", {}),
+        source,
+    )
+    build_config(study, {name: _first_choice(spec) for name, spec in study.space.items()})  # keys must exist
+    return study
+
+
+def _first_choice(spec: dict[str, Any]) -> Any:
+    if spec["type"] != "categorical":
+        return spec["low"]
+    choices = spec["choices"]
+    return next(iter(choices)) if isinstance(choices, dict) else choices[0]
+
+
+def suggest(trial: optuna.Trial, space: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Optuna's sampled value (a label for mapped choices) of every parameter."""
+    params = {}
+    for name, spec in space.items():
+        if spec["type"] == "float":
+            params[name] = trial.suggest_float(name, spec["low"], spec["high"], log=spec.get("log", False))
+        elif spec["type"] == "int":
+            params[name] = trial.suggest_int(
+                name, spec["low"], spec["high"], log=spec.get("log", False), step=spec.get("step", 1)
+            )
+        else:
+            choices = spec["choices"]
+            params[name] = trial.suggest_categorical(
+                name, list(choices) if isinstance(choices, dict) else choices
+            )
+    return params
+
+
+def overrides_for(study: StudyDef, params: dict[str, Any]) -> dict[str, Any]:
+    """Config paths and values for sampled params: labels resolved, bundles expanded."""
+    values: dict[str, Any] = {}
+    for name, value in params.items():
+        choices = study.space[name].get("choices")
+        resolved = choices[value] if isinstance(choices, dict) else value
+        if "." in name:
+            values[name] = resolved
+        else:
+            values.update(resolved)
+    return values
+
+
+def build_config(study: StudyDef, params: dict[str, Any]) -> dict[str, Any]:
+    """The base experiment with the trial budget and the sampled params applied, validated."""
+    base = load_experiment(study.base)
+    base.pop("name")
+    config = copy.deepcopy(base)
+    config["budget"] = {**study.budget, "episodes": None}
+    for path, value in overrides_for(study, params).items():
+        node = config
+        *parents, leaf = path.split(".")
+        for key in parents:
+            node = node.setdefault(key, {})
+        node[leaf] = value
+    return apply_overrides(config, [], f"{study.source} trial")
+
+
+def objective_value(results: list[dict[str, float]], n_evals: int) -> float:
+    """Mean over the n_evals scheduled evaluations; slots after training stopped take the final one."""
+    means = [r["mean"] for r in results][:n_evals]
+    if not means:
+        return 0.0
+    return sum(means + [means[-1]] * (n_evals - len(means))) / n_evals
+
+
+def parameters_finite(model: Any) -> bool:
+    return all(bool(th.isfinite(p).all()) for p in model.policy.parameters())
+
+
+class TrialGuard:
+    """PeriodicEval's ``on_result`` in a trial: stop on NaN/inf parameters; report and prune if asked."""
+
+    def __init__(self, trial: optuna.Trial, report: bool) -> None:
+        self.trial, self.report = trial, report
+        self.means: list[float] = []
+        self.reason: str | None = None
+
+    def __call__(self, result: dict[str, float], model: Any) -> bool:
+        if not parameters_finite(model):
+            self.reason = f"non-finite network parameters (loss went NaN/inf) by step {result['timesteps']}"
+            return False
+        self.means.append(result["mean"])
+        if self.report:
+            step = len(self.means)
+            self.trial.report(sum(self.means) / step, step)
+            if self.trial.should_prune():
+                self.reason = f"pruned by the median rule at evaluation {step}"
+                return False
+        return True
+
+
+def run_trial(study: StudyDef, trial: optuna.Trial, trials_dir: Path, seeds: list[int]) -> float:
+    """Train the trial's config on each seed with periodic evaluations; prune on the first seed."""
+    from harness.train import train
+
+    config = build_config(study, suggest(trial, study.space))
+    config["name"] = f"{study.method}-trial-{trial.number}"
+    values = []
+    for index, seed in enumerate(seeds):
+        guard = TrialGuard(trial, report=index == 0)
+        evaluation = PeriodicEval(config, study.eval_every, study.eval_episodes, on_result=guard, final=True)
+        run_dir = trials_dir / f"trial-{trial.number}" / f"seed-{seed}"
+        train(config, seed, run_dir, force=True, progress_bar=False, callbacks=[evaluation])
+        if guard.reason:
+            trial.set_user_attr("reason", guard.reason)
+            raise optuna.TrialPruned(guard.reason)
+        values.append(objective_value(evaluation.results, study.n_evals))
+    return sum(values) / len(values)

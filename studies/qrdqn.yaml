@@ -1,0 +1,22 @@
+# sb3-contrib QR-DQN around rl-zoo3's tuned CartPole settings.
+method: qrdqn
+base: qrdqn-zoo
+trial:
+  budget: {timesteps: 50000}
+  eval_every: 5000
+  eval_episodes: 5
+pruner: {n_startup_trials: 5, n_warmup_steps: 2}
+space:
+  algo.learning_rate: {type: float, low: 3.0e-4, high: 5.0e-3, log: true}
+  algo.gamma: {type: float, low: 0.95, high: 0.999}
+  algo.batch_size: {type: categorical, choices: [32, 64, 128]}
+  algo.target_update_interval: {type: categorical, choices: [1, 10, 100, 1000]}
+  algo.exploration_fraction: {type: float, low: 0.05, high: 0.3}
+  algo.exploration_final_eps: {type: float, low: 0.01, high: 0.1}
+  policy.n_quantiles: {type: categorical, choices: [10, 25, 50]}
+  train_freq:
+    type: categorical
+    choices:
+      "256x128": {algo.train_freq: 256, algo.gradient_steps: 128}
+      "64x64": {algo.train_freq: 64, algo.gradient_steps: 64}
+      "4x1": {algo.train_freq: 4, algo.gradient_steps: 1}

@@ -1,0 +1,250 @@
+"""Optuna studies: search spaces, resume, pruning, NaN trials, PostgreSQL workers, a killed worker."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import optuna
+import pytest
+from optuna.storages import JournalStorage, RetryHeartbeatStaleTrialCallback
+from optuna.storages.journal import JournalFileBackend
+from optuna.trial import TrialState
+
+from harness.config import load_experiment
+from harness.errors import HarnessError
+from harness.study import STUDIES_DIR, load_study, run_trial
+
+DATA = Path(__file__).parent / "data"
+TINY, NAN = str(DATA / "tiny-study.yaml"), str(DATA / "nan-study.yaml")
+
+
+def tune(*args: str, cwd: Path, wait: bool = True):
+    command = [sys.executable, "-m", "harness.tune", *args, "--no-progress"]
+    env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(Path(__file__).parent.parent)}
+    if not wait:
+        return subprocess.Popen(
+            command, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+    return subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
+
+
+def journal_study(cwd: Path, name: str) -> optuna.Study:
+    storage = JournalStorage(JournalFileBackend(str(cwd / "runs" / "studies" / name / "journal.log")))
+    return optuna.load_study(study_name=name, storage=storage)
+
+
+def states(study: optuna.Study) -> list[TrialState]:
+    return [t.state for t in study.get_trials(deepcopy=False)]
+
+
+def test_every_study_file_parses_and_ddqn_starts_from_the_paper():
+    names = {p.stem for p in STUDIES_DIR.glob("*.yaml")}
+    assert {"dqn", "ddqn", "dueling-ddqn", "ppo", "qrdqn"} <= names
+    for name in names:
+        assert load_study(name).n_evals >= 5  # enough evaluations for the pruner to act
+    ddqn = load_study("ddqn").space
+    assert ddqn["algo.tau"]["choices"] == [0.9, 0.99, 1.0]
+    assert set(ddqn["optimizer"]["choices"]) == {"rmsprop", "adam", "adam_amsgrad"}
+    assert ddqn["optimizer"]["choices"]["adam_amsgrad"]["policy.optimizer_kwargs"]["amsgrad"] is True
+    ppo = load_study("ppo").space
+    assert {
+        "algo.learning_rate",
+        "algo.vf_learning_rate",
+        "algo.n_steps",
+        "algo.gamma",
+        "algo.gae_lambda",
+        "algo.clip_range",
+        "algo.n_epochs",
+        "algo.vf_n_epochs",
+        "algo.target_kl",
+    } <= set(ppo)
+
+
+@pytest.mark.parametrize(
+    ("space", "message"),
+    [
+        (
+            "algo.learning_rate: {type: float, low: 1.0, high: 0.1}",
+            "space.algo.learning_rate: needs numeric low < high",
+        ),
+        ("algo.gamma: {type: normal, low: 0.9, high: 0.99}", "space.algo.gamma: needs type"),
+        ("algo.no_such_key: {type: int, low: 1, high: 2}", "unknown key algo.no_such_key"),
+        ("optimizer: {type: categorical, choices: [adam, sgd]}", "space.optimizer: a bundle"),
+        ("algo.batch_size: {type: categorical, choices: []}", "space.algo.batch_size: needs choices"),
+    ],
+)
+def test_malformed_study_fails_naming_the_key(tmp_path, space, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(
+        "method: ddqn\nbase: ddqn-initial\ntrial: {budget: {timesteps: 1000}, eval_every: 100, "
+        f"eval_episodes: 2}}\nspace:\n  {space}\n"
+    )
+    with pytest.raises(HarnessError, match=message):
+        load_study(str(path))
+
+
+def test_resume_adds_exactly_the_missing_trials(tmp_path):
+    first = tune(TINY, "--trials", "3", cwd=tmp_path)
+    assert first.returncode == 0, first.stderr
+    assert (
+        len(journal_study(tmp_path, "tiny-study").get_trials(states=(TrialState.COMPLETE, TrialState.PRUNED)))
+        == 3
+    )
+    second = tune(TINY, "--trials", "5", cwd=tmp_path)
+    assert second.returncode == 0, second.stderr
+    assert "3 of 5 trials finished" in second.stdout
+    study = journal_study(tmp_path, "tiny-study")
+    assert len(study.trials) == 5 and all(
+        s in (TrialState.COMPLETE, TrialState.PRUNED) for s in states(study)
+    )
+    out = tmp_path / "runs" / "studies" / "tiny-study"
+    assert len((out / "trials.csv").read_text().strip().splitlines()) == 6
+    assert (out / "history.png").stat().st_size > 5000 and (out / "importance.png").stat().st_size > 5000
+    assert list((out / "tensorboard").rglob("events.out.tfevents.*"))
+    best = load_experiment(str(out / "best.yaml"))  # a ready experiment for harness.train
+    assert best["provenance"]["study"] == "tiny-study"
+    assert best["provenance"]["trial"] == study.best_trial.number
+    assert best["provenance"]["value"] == pytest.approx(study.best_value, abs=1e-3)
+
+
+def test_pruning_fires_on_a_clearly_worse_trial(tmp_path):
+    study_def = load_study(TINY)
+    study = optuna.create_study(
+        direction="maximize", pruner=optuna.pruners.MedianPruner(n_startup_trials=2, n_warmup_steps=0)
+    )
+    for _ in range(2):  # two earlier trials that scored 400 at every evaluation
+        study.add_trial(
+            optuna.trial.create_trial(value=400.0, intermediate_values={k: 400.0 for k in range(1, 5)})
+        )
+    # Learning never starts within the budget: the greedy untrained network scores about 10.
+    study.enqueue_trial(
+        {
+            "algo.learning_rate": 1e-3,
+            "algo.learning_starts": 300,
+            "policy.net_arch": "16",
+            "optimizer": "adam",
+        }
+    )
+    study.optimize(lambda trial: run_trial(study_def, trial, tmp_path, [0]), n_trials=1)
+    trial = study.trials[-1]
+    assert trial.state == TrialState.PRUNED
+    assert trial.user_attrs["reason"] == "pruned by the median rule at evaluation 1"
+    assert max(trial.intermediate_values.values()) < 50
+
+
+def test_nan_trials_are_pruned_with_the_reason_and_the_study_goes_on(tmp_path):
+    result = tune(NAN, "--trials", "2", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    trials = journal_study(tmp_path, "nan-study").trials
+    assert [t.state for t in trials] == [TrialState.PRUNED, TrialState.PRUNED]
+    assert all(t.user_attrs["reason"].startswith("non-finite network parameters") for t in trials)
+
+
+def test_two_workers_share_one_postgres_study(tmp_path, postgres_url):
+    workers = [
+        tune(
+            TINY,
+            "--storage",
+            postgres_url,
+            "--study-name",
+            "shared",
+            "--trials",
+            "4",
+            cwd=tmp_path,
+            wait=False,
+        )
+        for _ in range(2)
+    ]
+    for worker in workers:
+        _, err = worker.communicate(timeout=600)
+        assert worker.returncode == 0, err
+    study = optuna.load_study(study_name="shared", storage=postgres_url)
+    finished = study.get_trials(states=(TrialState.COMPLETE, TrialState.PRUNED))
+    assert 4 <= len(finished) <= 5  # each worker stops once the shared count is reached
+    assert len({t.user_attrs["worker"] for t in finished}) == 2
+
+
+def test_killed_worker_trial_is_failed_and_retried(tmp_path, postgres_url):
+    name = "killed"
+    victim = tune(
+        TINY,
+        "--storage",
+        postgres_url,
+        "--study-name",
+        name,
+        "--trials",
+        "3",
+        "--heartbeat",
+        "1",
+        "--grace",
+        "2",
+        cwd=tmp_path,
+        wait=False,
+    )
+    deadline = time.time() + 120
+    while True:
+        assert victim.poll() is None and time.time() < deadline, victim.communicate()
+        try:
+            running = optuna.load_study(study_name=name, storage=postgres_url).get_trials(
+                states=(TrialState.RUNNING,)
+            )
+        except KeyError:  # the study does not exist yet
+            running = []
+        if running:
+            break
+        time.sleep(0.2)
+    os.kill(victim.pid, signal.SIGKILL)
+    victim.communicate()
+    time.sleep(3)  # past the grace period
+    survivor = tune(
+        TINY,
+        "--storage",
+        postgres_url,
+        "--study-name",
+        name,
+        "--trials",
+        "3",
+        "--heartbeat",
+        "1",
+        "--grace",
+        "2",
+        cwd=tmp_path,
+    )
+    assert survivor.returncode == 0, survivor.stderr
+    study = optuna.load_study(study_name=name, storage=postgres_url)
+    killed = study.trials[running[0].number]
+    assert killed.state == TrialState.FAIL
+    retried = [
+        t for t in study.trials if RetryHeartbeatStaleTrialCallback.retried_trial_number(t) == killed.number
+    ]
+    assert retried and retried[0].params == killed.params
+    assert len(study.get_trials(states=(TrialState.COMPLETE, TrialState.PRUNED))) >= 3
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("ddqn", "--storage", "postgresql+psycopg2://nobody@127.0.0.1:1/none"),
+        ("no-such-method",),
+        ("ddqn", "--trials", "0"),
+    ],
+)
+def test_bad_storage_or_method_is_one_line_and_exit_2(tmp_path, args):
+    result = tune(*args, cwd=tmp_path)
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.count("\n") == 1, result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_two_local_jobs_share_the_journal_file(tmp_path):
+    result = tune(TINY, "--trials", "4", "--jobs", "2", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "locked" not in result.stderr
+    finished = journal_study(tmp_path, "tiny-study").get_trials(states=(TrialState.COMPLETE, TrialState.PRUNED))
+    assert 4 <= len(finished) <= 5
+    assert len({t.user_attrs["worker"] for t in finished}) == 2
