@@ -281,3 +281,10 @@ class PeriodicEval(BaseCallback):
     def first_reaching(self, score: float) -> dict[str, float] | None:
         """The first evaluation whose mean reached ``score``, if any."""
         return next((r for r in self.results if r["mean"] >= score), None)
+
+
+class StopOnEvalScore(PeriodicEval):
+    """Stop once a periodic greedy evaluation (on evaluation seeds) reaches ``score``: a validated stop."""
+
+    def __init__(self, config: dict[str, Any], every: int, episodes: int, score: float) -> None:
+        super().__init__(config, every, episodes, on_result=lambda result, _model: result["mean"] < score)

@@ -82,6 +82,17 @@ _RULES: dict[str, dict[str, tuple[Any, str]]] = {
         "episodes": (lambda v: v is None or (_is_int(v) and v > 0), "a positive integer or null"),
         "timesteps": (lambda v: v is None or (_is_int(v) and v > 0), "a positive integer or null"),
         "stop_score": (lambda v: v is None or (_is_number(v) and v > 0), "a positive number or null"),
+        "eval_stop": (
+            lambda v: (
+                v is None
+                or (
+                    isinstance(v, dict)
+                    and set(v) == {"every", "episodes", "score"}
+                    and all(_is_number(x) and x > 0 for x in v.values())
+                )
+            ),
+            "null or {every: env steps, episodes: N, score: S} (stop once a greedy evaluation reaches S)",
+        ),
     },
     "test": {
         "episodes": (lambda v: _is_int(v) and v > 0, "a positive integer"),

@@ -45,6 +45,14 @@ def evaluate(run_dir: Path, episodes: int | None = None, video: bool = False, de
     return result
 
 
+def describe(result: dict) -> str:
+    """One line: mean ± std over the test episodes, min and max, the paper's score."""
+    return (
+        f"{result['mean']:.2f} ± {result['std']:.2f} over {result['episodes']} episodes "
+        f"(min {result['min']}, max {result['max']}; paper {result['paper_score']})"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = ArgumentParser(prog="python -m harness.evaluate", description=__doc__)
     parser.add_argument("run_dir", type=Path, help="a run folder written by python -m harness.train")
@@ -55,10 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--device", default="cpu", help="torch device (default cpu)")
     args = parser.parse_args(argv)
     result = evaluate(args.run_dir, args.episodes, args.video, args.device)
-    print(
-        f"{args.run_dir}: {result['mean']:.2f} ± {result['std']:.2f} over {result['episodes']} episodes "
-        f"(min {result['min']}, max {result['max']}; paper {result['paper_score']})"
-    )
+    print(f"{args.run_dir}: {describe(result)}")
     return 0
 
 

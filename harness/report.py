@@ -31,6 +31,7 @@ SUMMARY_COLUMNS = (
     "frac_500",
     "episodes_to_500",
     "timesteps_to_500",
+    "wall_s_to_500",
     "reached_500",
     "wall_s",
 )
@@ -79,10 +80,13 @@ def iqm(scores: np.ndarray) -> float:
     return float(stats.trim_mean(scores, 0.25))
 
 
-def first_500(episodes: pd.DataFrame) -> tuple[int, int] | None:
-    """(episode, timesteps) of the first training episode that scored 500, if any."""
+def first_500(episodes: pd.DataFrame) -> tuple[int, int, float] | None:
+    """(episode, timesteps, training wall seconds) of the first training episode that scored 500."""
     hits = episodes[episodes["score"] >= 500]
-    return None if hits.empty else (int(hits["episode"].iloc[0]), int(hits["timesteps"].iloc[0]))
+    if hits.empty:
+        return None
+    first = hits.iloc[0]
+    return int(first["episode"]), int(first["timesteps"]), float(first["wall_s"])
 
 
 def summarise(name: str, runs: list[dict[str, Any]]) -> dict[str, Any]:
@@ -100,8 +104,9 @@ def summarise(name: str, runs: list[dict[str, Any]]) -> dict[str, Any]:
         "iqm": iqm(scores),
         "per_seed": " ".join(f"{s:.1f}" for s in scores),
         "frac_500": float(np.mean(scores >= 500)),
-        "episodes_to_500": float(np.mean([e for e, _ in reached])) if reached else None,
-        "timesteps_to_500": float(np.mean([t for _, t in reached])) if reached else None,
+        "episodes_to_500": float(np.mean([hit[0] for hit in reached])) if reached else None,
+        "timesteps_to_500": float(np.mean([hit[1] for hit in reached])) if reached else None,
+        "wall_s_to_500": float(np.mean([hit[2] for hit in reached])) if reached else None,
         "reached_500": len(reached),
         "wall_s": float(np.mean([run["episodes"]["wall_s"].iloc[-1] for run in runs])),
     }
@@ -122,8 +127,8 @@ def results_markdown(summary: pd.DataFrame, found: dict[str, list[dict[str, Any]
         "(mean over the seeds that reached it).",
         "",
         "| experiment | paper | ours (mean) | 95% CI | IQM | seeds at 500 | per-seed | episodes to 500 "
-        "| timesteps to 500 | wall s/run | video |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| timesteps to 500 | wall s to 500 | wall s/run | video |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in summary.to_dict("records"):
         videos = sorted((found[row["experiment"]][0]["run_dir"] / "videos").glob("*.mp4"))
@@ -137,7 +142,8 @@ def results_markdown(summary: pd.DataFrame, found: dict[str, list[dict[str, Any]
             f"| [{_fmt(row['ci_low'])}, {_fmt(row['ci_high'])}] | {row['iqm']:.1f} "
             f"| {round(row['frac_500'] * row['seeds'])}/{row['seeds']} | {row['per_seed']} "
             f"| {_fmt(row['episodes_to_500'], 0)} ({row['reached_500']}/{row['seeds']}) "
-            f"| {_fmt(row['timesteps_to_500'], 0)} | {row['wall_s']:.0f} | {video} |"
+            f"| {_fmt(row['timesteps_to_500'], 0)} | {_fmt(row['wall_s_to_500'], 1)} | {row['wall_s']:.0f} "
+            f"| {video} |"
         )
     lines += [
         "",

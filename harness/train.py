@@ -14,7 +14,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList, StopT
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 
-from harness.callbacks import EpisodeLogger, EpisodeProgressBar, EpochLogger, StopOnScore
+from harness.callbacks import EpisodeLogger, EpisodeProgressBar, EpochLogger, StopOnEvalScore, StopOnScore
 from harness.config import dump_config, load_experiment
 from harness.envs import make_vec_env
 from harness.episodes import MAX_TRAIN_SEED
@@ -35,6 +35,8 @@ def _budget(config: dict[str, Any]) -> tuple[int, list[BaseCallback]]:
         total = budget["timesteps"]
     if budget.get("stop_score"):
         callbacks.append(StopOnScore(budget["stop_score"]))
+    if stop := budget.get("eval_stop"):
+        callbacks.append(StopOnEvalScore(config, int(stop["every"]), int(stop["episodes"]), stop["score"]))
     return total, callbacks
 
 
@@ -113,13 +115,9 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - start
     print(f"{config['name']} seed {args.seed}: trained in {wall:.1f} s -> {run_dir}")
     if not args.no_test:
-        from harness.evaluate import evaluate
+        from harness.evaluate import describe, evaluate
 
-        result = evaluate(run_dir, device=args.device)
-        print(
-            f"test: {result['mean']:.2f} ± {result['std']:.2f} over {result['episodes']} episodes "
-            f"(min {result['min']}, max {result['max']}); paper: {config.get('paper_score')}"
-        )
+        print(f"test: {describe(evaluate(run_dir, device=args.device))}")
     return 0
 
 

@@ -91,7 +91,11 @@ def worker(args: dict[str, Any], index: int) -> None:
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study_def = load_study(args["method"])
     storage = open_storage(args["storage"], args["study_dir"], args["heartbeat"], args["grace"])
-    pruner = optuna.pruners.MedianPruner(**{"n_startup_trials": 5, "n_warmup_steps": 2, **study_def.pruner})
+    pruner = (
+        optuna.pruners.MedianPruner(**{"n_startup_trials": 5, "n_warmup_steps": 2, **study_def.pruner})
+        if args["pruner"] == "median"
+        else optuna.pruners.NopPruner()
+    )
     study = optuna.create_study(
         study_name=args["study_name"],
         storage=storage,
@@ -188,6 +192,12 @@ def main(argv: list[str] | None = None) -> int:
         "--heartbeat", type=int, default=10, help="RDB heartbeat interval, seconds (default 10)"
     )
     parser.add_argument("--grace", type=int, default=30, help="RDB grace period before a silent trial fails")
+    parser.add_argument(
+        "--pruner",
+        choices=("median", "none"),
+        default="median",
+        help="median: MedianPruner on the periodic evaluations (default); none: no pruning",
+    )
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     args = parser.parse_args(argv)
     if args.trials < 1 or args.jobs < 1 or args.seeds_per_trial < 1:
@@ -210,6 +220,7 @@ def main(argv: list[str] | None = None) -> int:
         "grace": args.grace,
         "threads": max(1, (os.cpu_count() or 1) // args.jobs),
         "progress": not args.no_progress,
+        "pruner": args.pruner,
     }
     storage = open_storage(args.storage, study_dir, args.heartbeat, args.grace)
     study = optuna.create_study(study_name=name, storage=storage, direction="maximize", load_if_exists=True)

@@ -2,7 +2,9 @@
 method: dqn
 base: dqn-v2
 trial:
-  budget: {timesteps: 20000, stop_score: 500}
+  # Trials stop once 10 greedy evaluation episodes all score 500 (a validated stop, unlike the
+  # paper's first-500-training-episode rule, whose models are often unstable).
+  budget: {timesteps: 20000, stop_score: null, eval_stop: {every: 1000, episodes: 10, score: 500}}
   eval_every: 2000            # 10 evaluations per trial: the median pruner has steps to act on
   eval_episodes: 5
 pruner: {n_startup_trials: 5, n_warmup_steps: 2}

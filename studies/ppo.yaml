@@ -2,7 +2,7 @@
 method: ppo
 base: ppo
 trial:
-  budget: {timesteps: 40000}
+  budget: {timesteps: 40000, eval_stop: {every: 2000, episodes: 10, score: 500}}
   eval_every: 4000
   eval_episodes: 5
 pruner: {n_startup_trials: 5, n_warmup_steps: 2}

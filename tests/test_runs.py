@@ -13,6 +13,7 @@ import pytest
 
 from harness.callbacks import EPISODE_COLUMNS
 from harness.config import load_experiment
+from harness.errors import HarnessError
 from harness.evaluate import evaluate
 from harness.rundir import read_status
 from harness.train import train
@@ -163,3 +164,20 @@ def test_every_command_has_help():
         assert result.returncode == 0 and "usage:" in result.stdout
     listing = cli("harness.experiments")
     assert "ddqn-v2" in listing.stdout and "paper: 500.0" in listing.stdout
+
+
+def test_eval_stop_ends_training_at_the_first_evaluation_reaching_the_score(tmp_path):
+    config = load_experiment(
+        "ddqn-initial",
+        [
+            *FAST,
+            "budget.episodes=null",
+            "budget.timesteps=5000",
+            "budget.stop_score=null",
+            "budget.eval_stop={every: 300, episodes: 2, score: 5}",
+        ],
+    )
+    episodes = rows(train(config, 0, tmp_path / "run", progress_bar=False) / "episodes.csv")
+    assert int(episodes[-1]["timesteps"]) <= 300  # any policy scores >= 5: stopped at the first evaluation
+    with pytest.raises(HarnessError, match="budget.eval_stop must be"):
+        load_experiment("ddqn-initial", ["budget.eval_stop={every: 300}"])

@@ -171,7 +171,7 @@ def test_two_workers_share_one_postgres_study(tmp_path, postgres_url):
 
 def test_killed_worker_trial_is_failed_and_retried(tmp_path, postgres_url):
     name = "killed"
-    victim = tune(
+    worker_args = (
         TINY,
         "--storage",
         postgres_url,
@@ -183,9 +183,8 @@ def test_killed_worker_trial_is_failed_and_retried(tmp_path, postgres_url):
         "1",
         "--grace",
         "2",
-        cwd=tmp_path,
-        wait=False,
     )
+    victim = tune(*worker_args, cwd=tmp_path, wait=False)
     deadline = time.time() + 120
     while True:
         assert victim.poll() is None and time.time() < deadline, victim.communicate()
@@ -201,20 +200,7 @@ def test_killed_worker_trial_is_failed_and_retried(tmp_path, postgres_url):
     os.kill(victim.pid, signal.SIGKILL)
     victim.communicate()
     time.sleep(3)  # past the grace period
-    survivor = tune(
-        TINY,
-        "--storage",
-        postgres_url,
-        "--study-name",
-        name,
-        "--trials",
-        "3",
-        "--heartbeat",
-        "1",
-        "--grace",
-        "2",
-        cwd=tmp_path,
-    )
+    survivor = tune(*worker_args, cwd=tmp_path)
     assert survivor.returncode == 0, survivor.stderr
     study = optuna.load_study(study_name=name, storage=postgres_url)
     killed = study.trials[running[0].number]
@@ -245,6 +231,8 @@ def test_two_local_jobs_share_the_journal_file(tmp_path):
     result = tune(TINY, "--trials", "4", "--jobs", "2", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert "locked" not in result.stderr
-    finished = journal_study(tmp_path, "tiny-study").get_trials(states=(TrialState.COMPLETE, TrialState.PRUNED))
+    finished = journal_study(tmp_path, "tiny-study").get_trials(
+        states=(TrialState.COMPLETE, TrialState.PRUNED)
+    )
     assert 4 <= len(finished) <= 5
     assert len({t.user_attrs["worker"] for t in finished}) == 2

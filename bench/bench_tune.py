@@ -1,0 +1,90 @@
+"""Tuning throughput: trials/hour with --jobs 1 against --jobs 2, and trial cost with pruning against without.
+
+Each measurement is a fresh study of bench/bench-study.yaml (ddqn's space on a 6,000-step budget)
+run through ``python -m harness.tune`` in a temporary folder, all in this one run, same sampler seed.
+Goals: jobs-2 / jobs-1 trials per hour >= 1.7; unpruned / pruned mean trial cost >= 2.
+Run: .venv/bin/python bench/bench_tune.py --trials 12
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import optuna
+from optuna.storages import JournalStorage
+from optuna.storages.journal import JournalFileBackend
+from optuna.trial import TrialState
+
+STUDY = Path(__file__).with_name("bench-study.yaml")
+
+
+def run_study(trials: int, jobs: int, pruner: str) -> tuple[float, int, int]:
+    """Wall seconds, finished trials and pruned trials of one fresh study."""
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(Path(__file__).parent.parent)}
+        start = time.perf_counter()
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "harness.tune",
+                str(STUDY),
+                "--trials",
+                str(trials),
+                "--jobs",
+                str(jobs),
+                "--pruner",
+                pruner,
+                "--no-progress",
+            ],
+            cwd=tmp,
+            env=env,
+            check=True,
+            capture_output=True,
+        )
+        wall = time.perf_counter() - start
+        journal = Path(tmp) / "runs" / "studies" / STUDY.stem / "journal.log"
+        study = optuna.load_study(
+            study_name=STUDY.stem, storage=JournalStorage(JournalFileBackend(str(journal)))
+        )
+        finished = study.get_trials(states=(TrialState.COMPLETE, TrialState.PRUNED))
+        pruned = [t for t in finished if t.state == TrialState.PRUNED]
+    return wall, len(finished), len(pruned)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--trials", type=int, default=12, help="trials per study (default 12)")
+    args = parser.parse_args()
+    results = {}
+    for label, jobs, pruner in (
+        ("jobs 1, pruned", 1, "median"),
+        ("jobs 2, pruned", 2, "median"),
+        ("jobs 1, unpruned", 1, "none"),
+    ):
+        wall, finished, pruned = run_study(args.trials, jobs, pruner)
+        results[label] = (wall, finished, pruned)
+        print(
+            f"{label:<17} {finished} trials ({pruned} pruned) in {wall:6.1f} s: "
+            f"{3600 * finished / wall:6.1f} trials/hour, {wall / finished:5.1f} s/trial",
+            flush=True,
+        )
+    rate = {k: v[1] / v[0] for k, v in results.items()}
+    cost = {k: v[0] / v[1] for k, v in results.items()}
+    print(f"trials/hour jobs 2 / jobs 1: {rate['jobs 2, pruned'] / rate['jobs 1, pruned']:.2f} (goal >= 1.7)")
+    print(
+        f"mean trial cost unpruned / pruned: {cost['jobs 1, unpruned'] / cost['jobs 1, pruned']:.2f} "
+        "(goal >= 2)"
+    )
+
+
+if __name__ == "__main__":
+    main()
