@@ -189,14 +189,17 @@ def test_killed_worker_trial_is_failed_and_retried(tmp_path, postgres_url):
     while True:
         assert victim.poll() is None and time.time() < deadline, victim.communicate()
         try:
-            running = optuna.load_study(study_name=name, storage=postgres_url).get_trials(
+            trials = optuna.load_study(study_name=name, storage=postgres_url).get_trials(
                 states=(TrialState.RUNNING,)
             )
         except KeyError:  # the study does not exist yet
-            running = []
+            trials = []
+        # Sampled params mean the objective runs, so its heartbeat thread has started and beaten once.
+        running = [t for t in trials if t.params]
         if running:
             break
         time.sleep(0.2)
+    time.sleep(1.0)  # at least one heartbeat (interval 1 s) is on record
     os.kill(victim.pid, signal.SIGKILL)
     victim.communicate()
     time.sleep(3)  # past the grace period
