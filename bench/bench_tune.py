@@ -2,7 +2,8 @@
 
 Each measurement is a fresh study of bench/bench-study.yaml (ddqn's space on a 6,000-step budget)
 run through ``python -m harness.tune`` in a temporary folder, all in this one run, same sampler seed.
-Goals: jobs-2 / jobs-1 trials per hour >= 1.7; unpruned / pruned mean trial cost >= 2.
+Goals: jobs-2 / jobs-1 trials per hour >= 1.7; unpruned / pruned mean trial cost >= 2. Each study
+process pays its start-up (imports, storage) once, so short pruned trials dilute the jobs-2 gain.
 Run: .venv/bin/python bench/bench_tune.py --trials 12
 """
 
@@ -66,9 +67,10 @@ def main() -> None:
     args = parser.parse_args()
     results = {}
     for label, jobs, pruner in (
+        ("jobs 1, unpruned", 1, "none"),
+        ("jobs 2, unpruned", 2, "none"),
         ("jobs 1, pruned", 1, "median"),
         ("jobs 2, pruned", 2, "median"),
-        ("jobs 1, unpruned", 1, "none"),
     ):
         wall, finished, pruned = run_study(args.trials, jobs, pruner)
         results[label] = (wall, finished, pruned)
@@ -79,11 +81,13 @@ def main() -> None:
         )
     rate = {k: v[1] / v[0] for k, v in results.items()}
     cost = {k: v[0] / v[1] for k, v in results.items()}
-    print(f"trials/hour jobs 2 / jobs 1: {rate['jobs 2, pruned'] / rate['jobs 1, pruned']:.2f} (goal >= 1.7)")
-    print(
-        f"mean trial cost unpruned / pruned: {cost['jobs 1, unpruned'] / cost['jobs 1, pruned']:.2f} "
-        "(goal >= 2)"
-    )
+    for kind in ("unpruned", "pruned"):
+        print(
+            f"trials/hour jobs 2 / jobs 1 ({kind}): {rate[f'jobs 2, {kind}'] / rate[f'jobs 1, {kind}']:.2f} "
+            "(goal >= 1.7)"
+        )
+    saving = cost["jobs 1, unpruned"] / cost["jobs 1, pruned"]
+    print(f"mean trial cost unpruned / pruned (jobs 1): {saving:.2f} (goal >= 2)")
 
 
 if __name__ == "__main__":

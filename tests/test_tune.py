@@ -146,26 +146,14 @@ def test_nan_trials_are_pruned_with_the_reason_and_the_study_goes_on(tmp_path):
 
 
 def test_two_workers_share_one_postgres_study(tmp_path, postgres_url):
-    workers = [
-        tune(
-            TINY,
-            "--storage",
-            postgres_url,
-            "--study-name",
-            "shared",
-            "--trials",
-            "4",
-            cwd=tmp_path,
-            wait=False,
-        )
-        for _ in range(2)
-    ]
+    args = (TINY, "--storage", postgres_url, "--study-name", "shared", "--trials", "6")
+    workers = [tune(*args, cwd=tmp_path, wait=False) for _ in range(2)]
     for worker in workers:
         _, err = worker.communicate(timeout=600)
         assert worker.returncode == 0, err
     study = optuna.load_study(study_name="shared", storage=postgres_url)
     finished = study.get_trials(states=(TrialState.COMPLETE, TrialState.PRUNED))
-    assert 4 <= len(finished) <= 5  # each worker stops once the shared count is reached
+    assert 6 <= len(finished) <= 7  # each worker stops once the shared count is reached
     assert len({t.user_attrs["worker"] for t in finished}) == 2
 
 
