@@ -1,15 +1,13 @@
-"""Per-update metrics that an algorithm accumulates and the harness drains per episode or epoch."""
+"""Per-update metrics that an algorithm accumulates and the harness drains once per episode."""
 
 from __future__ import annotations
-
-import math
 
 
 class RunningMeans:
     """Sums and counts of named values since the last :meth:`drain`.
 
-    The algorithm adds one value per gradient step (loss, accuracy, ...); the harness's
-    logging callback drains the means once per episode (DQN) or once per epoch (PPO).
+    The algorithm adds one value per gradient step (loss, accuracy); the harness's episode
+    logger drains the means once per episode.
     """
 
     def __init__(self) -> None:
@@ -27,11 +25,3 @@ class RunningMeans:
         self._sums.clear()
         self._counts.clear()
         return means
-
-    def __bool__(self) -> bool:
-        return bool(self._counts)
-
-
-def finite(value: float) -> bool:
-    """True unless ``value`` is NaN or infinite."""
-    return math.isfinite(value)

@@ -103,16 +103,13 @@ class EpisodeLogger(_CsvScalars):
 
     score is the episode length and reward the sum of shaped rewards (from SB3's Monitor). loss and
     accuracy are means over the gradient steps since the previous episode, when the algorithm
-    reports them (``drain_metrics``). q_value is the mean over the episode's states of max_a Q(s, a)
-    (or V(s)), computed with the network at the episode's end in one batched forward pass.
+    reports them (a ``paper_metrics`` RunningMeans, as PaperDQN has). q_value is the mean over the
+    episode's states of max_a Q(s, a) (or V(s)), computed with the network at the episode's end in
+    one batched forward pass.
     """
 
     columns = EPISODE_COLUMNS
     filename = "episodes.csv"
-
-    def __init__(self, run_dir: Path, drain_metrics: bool = True) -> None:
-        super().__init__(run_dir)
-        self.drain_metrics = drain_metrics
 
     def _on_training_start(self) -> None:
         super()._on_training_start()
@@ -131,7 +128,7 @@ class EpisodeLogger(_CsvScalars):
     def _log_episode(self, info: dict[str, Any], states: np.ndarray) -> None:
         self._episodes += 1
         metrics = getattr(self.model, "paper_metrics", None)
-        drained = metrics.drain() if (self.drain_metrics and metrics is not None) else {}
+        drained = metrics.drain() if metrics is not None else {}
         values = state_values(self.model, states)
         epsilon = getattr(self.model, "exploration_rate", None)
         self._write(

@@ -64,9 +64,8 @@ def train(
         model = build_model(config, env, seed, device=device)
         model.set_logger(configure(str(run_dir), ["tensorboard"]))
         total, stops = _budget(config)
-        on_policy = isinstance(model, OnPolicyAlgorithm)
-        hooks = [*stops, *callbacks, EpisodeLogger(run_dir, drain_metrics=not on_policy)]
-        if on_policy:
+        hooks = [*stops, *callbacks, EpisodeLogger(run_dir)]
+        if isinstance(model, OnPolicyAlgorithm):
             hooks.append(EpochLogger(run_dir))
         episodes = config["budget"].get("episodes")
         if progress_bar and episodes:
