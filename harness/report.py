@@ -168,6 +168,7 @@ def report(runs_dir: Path = RUNS_DIR, results_dir: Path = RESULTS_DIR) -> pd.Dat
     # The paper's experiments first, then the rest; the rows' order does not depend on the folders'.
     summary["_paper"] = summary["paper_score"].isna()
     summary = summary.sort_values(["_paper", "experiment"]).drop(columns="_paper").reset_index(drop=True)
+    found = {name: found[name] for name in summary["experiment"]}  # figure panels in the table's order
     (results_dir / "figures").mkdir(parents=True, exist_ok=True)
     for metric in CURVES:
         learning_curves(found, metric, results_dir / "figures" / f"{metric}.png")
