@@ -29,7 +29,7 @@ def measure(experiment: str, seed: int, every: int) -> tuple[float, dict | None]
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
         train(config, seed, Path(tmp) / "run", progress_bar=False, callbacks=[evaluation])
-        wall = time.perf_counter() - start - evaluation._eval_seconds
+        wall = time.perf_counter() - start - evaluation.eval_seconds
     return wall, evaluation.first_reaching(500)
 
 

@@ -244,19 +244,20 @@ class PeriodicEval(BaseCallback):
         self.final = final
         self.results: list[dict[str, float]] = []
         self.stopped = False
+        self.eval_seconds = 0.0  # time spent in evaluations, left out of each result's wall_s
 
     def _on_training_start(self) -> None:
         self._start = time.perf_counter()
-        self._eval_seconds = 0.0
+        self.eval_seconds = 0.0
         self._next = self.every
 
     def _evaluate(self) -> dict[str, float]:
         begin = time.perf_counter()
         scores = run_episodes(self.model, self.config, held_out_seeds(self.episodes, EVAL_SEED_BASE))
-        self._eval_seconds += time.perf_counter() - begin
+        self.eval_seconds += time.perf_counter() - begin
         result = {
             "timesteps": self.num_timesteps,
-            "wall_s": time.perf_counter() - self._start - self._eval_seconds,
+            "wall_s": time.perf_counter() - self._start - self.eval_seconds,
             "mean": float(np.mean(scores)),
         }
         self.results.append(result)

@@ -183,20 +183,27 @@ def validate(config: dict[str, Any], source: str) -> dict[str, Any]:
     return config
 
 
+def set_key(config: dict[str, Any], path: str, value: Any, source: str) -> None:
+    """Set the dotted ``path`` (e.g. ``algo.learning_rate``) in ``config`` in place."""
+    keys = path.strip().split(".")
+    if not all(keys):
+        raise HarnessError(f"{source}: expected section.key=value, e.g. algo.learning_rate=1e-3")
+    node = config
+    for key in keys[:-1]:
+        node = node.setdefault(key, {})
+        if not isinstance(node, dict):
+            raise HarnessError(f"{source}: {key} is not a mapping")
+    node[keys[-1]] = value
+
+
 def apply_overrides(config: dict[str, Any], overrides: Iterable[str], source: str) -> dict[str, Any]:
     """Apply ``section.key=value`` strings (values parsed as YAML) to a copy of ``config``."""
     config = copy.deepcopy(config)
     for item in overrides:
         path, sep, text = item.partition("=")
-        keys = path.strip().split(".")
-        if not sep or not all(keys):
+        if not sep:
             raise HarnessError(f"--set {item!r}: expected section.key=value, e.g. algo.learning_rate=1e-3")
-        node = config
-        for key in keys[:-1]:
-            node = node.setdefault(key, {})
-            if not isinstance(node, dict):
-                raise HarnessError(f"--set {item!r}: {key} is not a mapping")
-        node[keys[-1]] = parse_yaml(text, f"--set {item!r}")
+        set_key(config, path, parse_yaml(text, f"--set {item!r}"), f"--set {item!r}")
     return validate(config, f"{source} with --set")
 
 

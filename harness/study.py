@@ -19,7 +19,6 @@ that reaches 500 early and keeps it scores higher than one that gets there late.
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,7 +27,7 @@ import optuna
 import torch as th
 
 from harness.callbacks import PeriodicEval
-from harness.config import apply_overrides, load_experiment, parse_yaml
+from harness.config import load_experiment, parse_yaml, set_key, validate
 from harness.errors import HarnessError
 from harness.registry import METHODS
 
@@ -168,17 +167,12 @@ def overrides_for(study: StudyDef, params: dict[str, Any]) -> dict[str, Any]:
 
 def build_config(study: StudyDef, params: dict[str, Any]) -> dict[str, Any]:
     """The base experiment with the trial budget and the sampled params applied, validated."""
-    base = load_experiment(study.base)
-    base.pop("name")
-    config = copy.deepcopy(base)
+    config = load_experiment(study.base)
+    config.pop("name")
     config["budget"] = {**study.budget, "episodes": None}
     for path, value in overrides_for(study, params).items():
-        node = config
-        *parents, leaf = path.split(".")
-        for key in parents:
-            node = node.setdefault(key, {})
-        node[leaf] = value
-    return apply_overrides(config, [], f"{study.source} trial")
+        set_key(config, path, value, f"{study.source}: space.{path}")
+    return validate(config, f"{study.source} trial")
 
 
 def objective_value(results: list[dict[str, float]], n_evals: int) -> float:
