@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 TORCH ?= torch==2.13.0
 export SDL_VIDEODRIVER ?= dummy
 
-.PHONY: install test lint format postgres reproduce report tensorboard tune dashboard bench clean
+.PHONY: install test lint format postgres reproduce report tensorboard tune dashboard bench bench-pixels clean
 
 $(VENV)/.installed: pyproject.toml
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -57,6 +57,10 @@ bench: install
 	$(PY) bench/bench_dqn.py
 	$(PY) bench/bench_ppo.py
 	$(PY) bench/bench_tune.py
+	$(PY) bench/bench_pixels.py
+
+bench-pixels: install
+	$(PY) bench/bench_pixels.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache

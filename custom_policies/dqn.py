@@ -10,8 +10,11 @@ import torch.nn.functional as F
 from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.utils import polyak_update
+from torch import nn
 
+from custom_policies.fast import resolve_precision
 from custom_policies.metrics import RunningMeans
 from custom_policies.policies import PaperQPolicy
 
@@ -31,6 +34,10 @@ class PaperDQN(DQN):
         the paper's multiplicative decay; if None, SB3's linear schedule.
     :param target_update_interval: env steps between target updates as in SB3, or ``"episode"``
         for one update theta' <- (1 - tau) theta' + tau theta at each episode's end.
+    :param precision: ``fp32``, ``bf16`` (the features extractor runs under bf16 autocast in every
+        forward pass; the dense layers, loss and optimizer stay fp32) or ``auto`` (bf16 where the
+        CPU or GPU runs it natively, else fp32).
+    :param channels_last: convert a convolutional Q-network to torch's channels_last layout.
     Other parameters are SB3's. Each gradient step also computes the paper's "accuracy" (SPEC.md):
     the share of the batch where argmax of the target vector equals argmax of the prediction.
     """
@@ -50,6 +57,8 @@ class PaperDQN(DQN):
         max_grad_norm: float | None = 10,
         exploration_decay: float | None = None,
         target_update_interval: int | Literal["episode"] = 10000,
+        precision: str = "fp32",
+        channels_last: bool = True,
         **kwargs: Any,
     ) -> None:
         if target_mode not in TARGET_MODES:
@@ -59,6 +68,8 @@ class PaperDQN(DQN):
         self.target_mode = target_mode
         self.loss = loss
         self.exploration_decay = exploration_decay
+        self.precision = precision
+        self.channels_last = channels_last
         self.target_update_per_episode = target_update_interval == "episode"
         self._episode_ended = False
         steps = 1 if self.target_update_per_episode else int(target_update_interval)
@@ -67,12 +78,53 @@ class PaperDQN(DQN):
         )
 
     def _setup_model(self) -> None:
+        # Resolved here, so that a model loaded on other hardware picks its own precision.
+        self.policy_kwargs["features_dtype"] = resolve_precision(self.precision, self.device)
         super()._setup_model()
         self.paper_metrics = RunningMeans()
         self.exploration_rate = self._scheduled_exploration_rate()
+        if self.target_mode == "online":
+            # No target network: alias it to the online one, so no copy is kept or saved (for the
+            # paper's CNN that is 536 MB of memory and of model.zip).
+            self.policy.q_net_target = self.policy.q_net
+            self._create_aliases()
+        convolutional = any(isinstance(m, nn.Conv2d) for m in self.policy.modules())
+        if convolutional and self.channels_last:
+            self.policy.to(memory_format=th.channels_last)  # type: ignore[call-overload]
+        # One batched forward of s and s' is cheaper for MLPs; for a CNN the backward pass over the
+        # doubled batch costs more than a second, gradient-free forward.
+        self.batched_next_forward = not convolutional
+
+    def predict(
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """SB3's epsilon-greedy predict, in inference mode (no autograd bookkeeping at all)."""
+        with th.inference_mode():
+            return super().predict(observation, state, episode_start, deterministic)
+
+    def set_parameters(
+        self,
+        load_path_or_dict: str | dict[str, dict],
+        exact_match: bool = True,
+        device: th.device | str = "auto",
+    ) -> None:
+        """SB3's loader; without a target network, the online weights fill the aliased target's keys
+        (older files kept a stale target copy there, which must not overwrite the online network)."""
+        if self.target_mode == "online":
+            if not isinstance(load_path_or_dict, dict):
+                _, load_path_or_dict, _ = load_from_zip_file(load_path_or_dict, device=device)
+            policy = dict(load_path_or_dict["policy"])
+            online = {k.removeprefix("q_net."): v for k, v in policy.items() if k.startswith("q_net.")}
+            policy.update({f"q_net_target.{k}": v for k, v in online.items()})
+            load_path_or_dict = {**load_path_or_dict, "policy": policy}
+        super().set_parameters(load_path_or_dict, exact_match, device)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "paper_metrics"]
+        return [*super()._excluded_save_params(), "paper_metrics", "batched_next_forward"]
 
     def _scheduled_exploration_rate(self) -> float:
         if self.exploration_decay is None:
@@ -111,16 +163,19 @@ class PaperDQN(DQN):
 
     def _q_values_and_targets(self, obs: th.Tensor, next_obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """Q(s, .) with gradient and max-or-double next-state values without, per target mode."""
-        if self.target_mode == "target":
+        if self.target_mode != "target" and self.batched_next_forward:
+            # The paper's DQN and Double DQN need the online Q(s', .) too: one forward gives both.
+            both = self.q_net(th.cat((obs, next_obs)))
+            q_values, next_online = both[: len(obs)], both[len(obs) :].detach()
+        else:
+            q_values = self.q_net(obs)
             with th.no_grad():
-                next_values = self.q_net_target(next_obs).max(dim=1).values
-            return self.q_net(obs), next_values
-        # One batched online forward gives Q(s, .) and Q(s', .): the paper's DQN and Double DQN need both.
-        both = self.q_net(th.cat((obs, next_obs)))
-        q_values, next_online = both[: len(obs)], both[len(obs) :].detach()
-        if self.target_mode == "online":
-            return q_values, next_online.max(dim=1).values
+                next_online = self.q_net(next_obs) if self.target_mode != "target" else None
         with th.no_grad():
+            if next_online is None:
+                return q_values, self.q_net_target(next_obs).max(dim=1).values
+            if self.target_mode == "online":
+                return q_values, next_online.max(dim=1).values
             next_actions = next_online.argmax(dim=1, keepdim=True)
             return q_values, self.q_net_target(next_obs).gather(1, next_actions).squeeze(1)
 

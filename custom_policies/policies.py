@@ -15,7 +15,24 @@ from torch import nn
 from custom_policies.init import init_weights
 
 
-class DuelingQNetwork(QNetwork):
+class PaperQNetwork(QNetwork):
+    """SB3's Q-network whose features extractor may run under autocast (``features_dtype``).
+
+    Convolutions gain most from bf16; the dense layers stay fp32, so a 134M-weight layer is never
+    cast to bf16 (at batch size 1, the cast would cost more than the fp32 product).
+    """
+
+    features_dtype: th.dtype | None = None
+
+    def extract_features(self, obs: PyTorchObs, features_extractor: nn.Module) -> th.Tensor:
+        if self.features_dtype is None:
+            return super().extract_features(obs, features_extractor)
+        with th.autocast(self.device.type, dtype=self.features_dtype):
+            features = super().extract_features(obs, features_extractor)
+        return features.float()
+
+
+class DuelingQNetwork(PaperQNetwork):
     """Q-network whose last layer is split into V (1 unit) and A (n units): Q = V + A - mean(A)."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -33,7 +50,7 @@ class DuelingQNetwork(QNetwork):
 
 
 class PaperQPolicy(DQNPolicy):
-    """SB3's DQN policy with two options: a dueling head and a named weight init."""
+    """SB3's DQN policy with a dueling head, a named weight init, and the extractor's autocast dtype."""
 
     def __init__(
         self,
@@ -42,20 +59,28 @@ class PaperQPolicy(DQNPolicy):
         *args: Any,
         dueling: bool = False,
         init: str = "sb3",
+        features_dtype: th.dtype | None = None,
         **kwargs: Any,
     ) -> None:
         self.dueling = dueling
         self.init = init
+        self.features_dtype = features_dtype
         super().__init__(observation_space, action_space, *args, **kwargs)
 
     def make_q_net(self) -> QNetwork:
         net_args = self._update_features_extractor(self.net_args, features_extractor=None)
-        q_net = (DuelingQNetwork if self.dueling else QNetwork)(**net_args)
+        q_net = (DuelingQNetwork if self.dueling else PaperQNetwork)(**net_args)
+        q_net.features_dtype = self.features_dtype
         init_weights(q_net, self.init)
         return q_net.to(self.device)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
-        return {**super()._get_constructor_parameters(), "dueling": self.dueling, "init": self.init}
+        return {
+            **super()._get_constructor_parameters(),
+            "dueling": self.dueling,
+            "init": self.init,
+            "features_dtype": self.features_dtype,
+        }
 
 
 class PaperActorCriticPolicy(ActorCriticPolicy):

@@ -40,22 +40,31 @@ EPOCH_COLUMNS = (
     "critic_iterations",
     "wall_s",
 )
+VALUE_BATCH = 64
+
+
+def _values(policy: Any, obs: th.Tensor) -> th.Tensor:
+    if hasattr(policy, "predict_values"):
+        return policy.predict_values(obs).flatten()
+    if hasattr(policy, "q_net"):
+        return policy.q_net(obs).max(dim=1).values
+    return policy.quantile_net(obs).mean(dim=1).max(dim=1).values
 
 
 def state_values(model: BaseAlgorithm, observations: np.ndarray) -> np.ndarray | None:
-    """max_a Q(s, a) (value-based methods) or V(s) (actor-critics) for a batch of observations."""
+    """max_a Q(s, a) (value-based methods) or V(s) (actor-critics) for a batch of observations.
+
+    Runs in batches of VALUE_BATCH: bounded memory for pixel episodes.
+    """
     policy = model.policy
-    obs, _ = policy.obs_to_tensor(observations)
-    with th.no_grad():
-        if hasattr(policy, "predict_values"):
-            values = policy.predict_values(obs).flatten()
-        elif hasattr(policy, "q_net"):
-            values = policy.q_net(obs).max(dim=1).values
-        elif hasattr(policy, "quantile_net"):
-            values = policy.quantile_net(obs).mean(dim=1).max(dim=1).values
-        else:
-            return None
-    return values.cpu().numpy()
+    if not any(hasattr(policy, name) for name in ("predict_values", "q_net", "quantile_net")):
+        return None
+    values = []
+    with th.inference_mode():
+        for start in range(0, len(observations), VALUE_BATCH):
+            obs, _ = policy.obs_to_tensor(observations[start : start + VALUE_BATCH])
+            values.append(_values(policy, obs).float().cpu().numpy())
+    return np.concatenate(values)
 
 
 class _CsvScalars(BaseCallback):

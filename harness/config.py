@@ -15,7 +15,7 @@ from harness.errors import HarnessError
 EXPERIMENTS_DIR = Path(__file__).parent / "experiments"
 SECTIONS = ("description", "method", "paper_score", "env", "policy", "algo", "budget", "test", "provenance")
 REQUIRED = ("description", "method", "env", "algo", "budget")
-OBSERVATIONS = ("state",)  # "pixels" arrives with the pixel wrappers
+OBSERVATIONS = ("state", "pixels")
 
 
 class _Loader(yaml.SafeLoader):
@@ -61,6 +61,7 @@ _RULES: dict[str, dict[str, tuple[Any, str]]] = {
         "observation": (lambda v: v in OBSERVATIONS, f"one of {OBSERVATIONS}"),
         "frame_stack": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
         "n_envs": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
+        "downsample": (lambda v: _is_int(v) and v >= 1, "an integer >= 1 (every N-th pixel)"),
     },
     "policy": {
         "net_arch": (
@@ -77,6 +78,7 @@ _RULES: dict[str, dict[str, tuple[Any, str]]] = {
         "optimizer_kwargs": (lambda v: isinstance(v, dict), "a mapping of torch optimizer arguments"),
         "ortho_init": (lambda v: isinstance(v, bool), "true or false"),
         "n_quantiles": (lambda v: _is_int(v) and v > 0, "a positive integer"),
+        "extractor": (lambda v: v in ("paper", "nature"), "paper or nature (SB3 NatureCNN)"),
     },
     "budget": {
         "episodes": (lambda v: v is None or (_is_int(v) and v > 0), "a positive integer or null"),
@@ -178,6 +180,8 @@ def validate(config: dict[str, Any], source: str) -> dict[str, Any]:
     config["env"].setdefault("observation", "state")
     config["env"].setdefault("frame_stack", 1)
     config["env"].setdefault("n_envs", 1)
+    if config["env"]["observation"] == "pixels":
+        config["env"].setdefault("downsample", 2)
     config["test"].setdefault("episodes", 100)
     check_method_keys(config, source)
     return config

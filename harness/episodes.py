@@ -7,9 +7,9 @@ from typing import Any
 
 from gymnasium.wrappers import RecordVideo
 from stable_baselines3.common.base_class import BaseAlgorithm
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecFrameStack
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
-from harness.envs import make_env
+from harness.envs import frame_stack, make_env
 
 TEST_SEED_BASE = 1_000_000  # final test episodes (harness.evaluate)
 EVAL_SEED_BASE = 2_000_000  # periodic evaluations during training and tuning, disjoint from the test's
@@ -31,9 +31,7 @@ def _episode_env(config: dict[str, Any], video_dir: Path | None) -> VecEnv:
             env, str(video_dir), episode_trigger=lambda episode: episode == 0, name_prefix="test"
         )
 
-    vec_env: VecEnv = DummyVecEnv([make])
-    frame_stack = config["env"]["frame_stack"]
-    return VecFrameStack(vec_env, frame_stack) if frame_stack > 1 else vec_env
+    return frame_stack(DummyVecEnv([make]), config)
 
 
 def run_episodes(

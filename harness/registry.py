@@ -11,11 +11,13 @@ import torch as th
 from sb3_contrib import QRDQN, TRPO
 from stable_baselines3 import DQN, PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.torch_layers import NatureCNN
 from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import VecEnv
 from torch import nn
 
-from custom_policies import PaperDQN, PaperPPO
+from custom_policies import PaperCNN, PaperDQN, PaperPPO
+from custom_policies.fast import ChunkedRMSprop
 from harness.config import SCHEDULE
 from harness.errors import HarnessError
 
@@ -68,11 +70,13 @@ _POLICY_KWARGS = {
     "optimizer_kwargs": "optimizer_kwargs",
     "ortho_init": "ortho_init",
     "n_quantiles": "n_quantiles",
+    "extractor": "features_extractor_class",
 }
+_EXTRACTORS = {"paper": PaperCNN, "nature": NatureCNN}
 _ACTIVATIONS = {"relu": nn.ReLU, "tanh": nn.Tanh, "elu": nn.ELU, "leaky_relu": nn.LeakyReLU}
 _OPTIMIZERS = {
     "adam": th.optim.Adam,
-    "rmsprop": th.optim.RMSprop,
+    "rmsprop": ChunkedRMSprop,  # torch's arithmetic, bit for bit, without 0.5 GB temporaries
     "sgd": th.optim.SGD,
     "adamw": th.optim.AdamW,
 }
@@ -134,9 +138,13 @@ def policy_kwargs(config: dict[str, Any]) -> dict[str, Any]:
             value = _ACTIVATIONS[value]
         elif key == "optimizer":
             value = _OPTIMIZERS[value]
+        elif key == "extractor":
+            value = _EXTRACTORS[value]
         elif key == "optimizer_kwargs":
             value = {k: tuple(v) if isinstance(v, list) else v for k, v in value.items()}
         kwargs[_POLICY_KWARGS[key]] = value
+    if config["env"].get("observation") == "pixels":
+        kwargs["normalize_images"] = False  # binarised frames are already 0/1
     return kwargs
 
 

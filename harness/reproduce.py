@@ -23,11 +23,12 @@ from typing import Any
 from tqdm.auto import tqdm
 
 from harness.config import list_experiments, load_experiment
+from harness.envs import is_pixel
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.rundir import read_status
 
 PAPER = ("dqn-initial", "ddqn-initial", "dueling-initial", "cnn-dqn", "dqn-v2", "ddqn-v2", "ppo")
-COMPARISON = ("ppo-sb3", "ppo-zoo", "dqn-zoo", "qrdqn-zoo", "trpo-zoo")
+COMPARISON = ("ppo-sb3", "ppo-zoo", "dqn-zoo", "qrdqn-zoo", "trpo-zoo", "cnn-dqn-stack", "cnn-ppo")
 # Seconds per run on the 2-core reference machine at one torch thread, used until runs of our own exist.
 ESTIMATE_S = {
     "dqn-initial": 25,
@@ -42,6 +43,8 @@ ESTIMATE_S = {
     "qrdqn-zoo": 90,
     "trpo-zoo": 60,
     "cnn-dqn": 1800,
+    "cnn-dqn-stack": 2100,
+    "cnn-ppo": 1700,
 }
 QUICK_ESTIMATE_S = 6
 
@@ -53,6 +56,7 @@ class Job:
     run_dir: Path
     overrides: tuple[str, ...] = ()
     video: bool = False
+    device: str = "cpu"
 
     @property
     def key(self) -> str:
@@ -63,20 +67,20 @@ def quick_overrides(config: dict[str, Any]) -> tuple[str, ...]:
     """Budgets shrunk so that the whole pipeline runs in minutes: a smoke test, not a result."""
     overrides = ["test.episodes=10"]
     budget, algo = config["budget"], config["algo"]
+    # Pixel runs cost ~2 ms a frame to render, and a paper-CNN gradient step about a second.
+    episodes, timesteps, starts = (5, 2000, 100) if is_pixel(config) else (25, 4000, 200)
     if budget.get("episodes"):
-        overrides.append(f"budget.episodes={min(budget['episodes'], 25)}")
+        overrides.append(f"budget.episodes={min(budget['episodes'], episodes)}")
     if budget.get("timesteps"):
-        overrides.append(f"budget.timesteps={min(budget['timesteps'], 4000)}")
-    if algo.get("learning_starts", 0) > 200:
-        overrides.append("algo.learning_starts=200")
+        overrides.append(f"budget.timesteps={min(budget['timesteps'], timesteps)}")
+    if algo.get("learning_starts", 0) > starts:
+        overrides.append(f"algo.learning_starts={starts}")
     return tuple(overrides)
 
 
-def is_pixel(config: dict[str, Any]) -> bool:
-    return config["env"].get("observation") == "pixels"
-
-
-def matrix(only: list[str] | None, seeds: int, pixel_seeds: int, quick: bool, runs_dir: Path) -> list[Job]:
+def matrix(
+    only: list[str] | None, seeds: int, pixel_seeds: int, quick: bool, runs_dir: Path, device: str = "cpu"
+) -> list[Job]:
     """The runs to do: paper experiments, comparison rows and the tuned rows that exist, x seeds."""
     known = set(list_experiments())
     if only:
@@ -94,7 +98,8 @@ def matrix(only: list[str] | None, seeds: int, pixel_seeds: int, quick: bool, ru
         config = load_experiment(name)
         overrides = quick_overrides(config) if quick else ()
         for seed in range(pixel_seeds if is_pixel(config) else seeds):
-            jobs.append(Job(name, seed, runs_dir / name / f"seed-{seed}", overrides, video=seed == 0))
+            run_dir = runs_dir / name / f"seed-{seed}"
+            jobs.append(Job(name, seed, run_dir, overrides, video=seed == 0, device=device))
     return jobs
 
 
@@ -121,8 +126,9 @@ def run_job(job: Job) -> None:
     from harness.train import train
 
     if read_status(job.run_dir) != "done":
-        train(load_experiment(job.experiment, job.overrides), job.seed, job.run_dir, progress_bar=False)
-    evaluate(job.run_dir, video=job.video)
+        config = load_experiment(job.experiment, job.overrides)
+        train(config, job.seed, job.run_dir, progress_bar=False, device=job.device)
+    evaluate(job.run_dir, video=job.video, device=job.device)
 
 
 def _exit_with_parent(parent: int) -> None:
@@ -214,13 +220,16 @@ def main(argv: list[str] | None = None) -> int:
         "--runs-dir", type=Path, help="run folders (default runs/, or runs-quick/ with --quick)"
     )
     parser.add_argument("--results-dir", type=Path, help="report folder (default results/, results-quick/)")
+    parser.add_argument(
+        "--device", default="cpu", help="torch device: cpu (default), cuda, or auto (CUDA if present)"
+    )
     args = parser.parse_args(argv)
     if args.seeds < 1 or args.pixel_seeds < 0 or args.jobs < 1:
         raise HarnessError("--seeds and --jobs must be at least 1, --pixel-seeds at least 0")
     suffix = "-quick" if args.quick else ""
     runs_dir = args.runs_dir or Path(f"runs{suffix}")
     results_dir = args.results_dir or Path(f"results{suffix}")
-    jobs = matrix(args.only, args.seeds, args.pixel_seeds, args.quick, runs_dir)
+    jobs = matrix(args.only, args.seeds, args.pixel_seeds, args.quick, runs_dir, args.device)
     todo = [job for job in jobs if not is_finished(job)]
     estimates = {job.key: estimate_s(job, args.quick) for job in todo}
     workers = min(args.jobs, max(1, len(todo)))

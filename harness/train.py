@@ -14,9 +14,10 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList, StopT
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 
+from custom_policies.fast import keep_freed_memory
 from harness.callbacks import EpisodeLogger, EpisodeProgressBar, EpochLogger, StopOnEvalScore, StopOnScore
 from harness.config import dump_config, load_experiment
-from harness.envs import make_vec_env
+from harness.envs import is_pixel, make_vec_env
 from harness.episodes import MAX_TRAIN_SEED
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.registry import build_model
@@ -59,6 +60,8 @@ def train(
     prepare_run_dir(run_dir, force=force)
     write_atomic(run_dir / "config.yaml", dump_config({**config, "seed": seed}))
     set_status(run_dir, "running")
+    if is_pixel(config):
+        keep_freed_memory()  # frame batches: reuse freed heap blocks instead of page-faulting fresh mmaps
     try:
         env = make_vec_env(config, seed)
         model = build_model(config, env, seed, device=device)

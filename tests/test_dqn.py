@@ -213,8 +213,16 @@ def test_target_changes_once_per_episode_by_tau_rule(small_dqn):
     assert updates == episodes >= 10
 
 
-def test_online_mode_never_touches_the_target(small_dqn):
-    model = small_dqn("dqn-initial", "algo.learning_starts=50")
-    before = th.nn.utils.parameters_to_vector(model.q_net_target.parameters()).clone()
-    model.learn(300)
-    assert th.equal(before, th.nn.utils.parameters_to_vector(model.q_net_target.parameters()))
+def test_online_mode_keeps_no_target_copy_and_loads_older_files(small_dqn, tmp_path):
+    model = small_dqn("dqn-initial")
+    assert model.q_net_target is model.q_net  # no second network in memory or in model.zip
+    online = {k: v.clone() for k, v in model.get_parameters()["policy"].items() if k.startswith("q_net.")}
+    # A file written before the alias held a separate, stale target copy: it must not win.
+    params = model.get_parameters()
+    stale = {k: v + 1 if k.startswith("q_net_target.") else v for k, v in params["policy"].items()}
+    model.set_parameters({**params, "policy": stale})
+    assert all(th.equal(model.get_parameters()["policy"][k], v) for k, v in online.items())
+    model.save(tmp_path / "model.zip")
+    loaded = PaperDQN.load(tmp_path / "model.zip")
+    assert loaded.q_net_target is loaded.q_net
+    assert all(th.equal(loaded.get_parameters()["policy"][k], v) for k, v in online.items())

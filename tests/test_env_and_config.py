@@ -92,7 +92,8 @@ def test_paper_networks_have_the_paper_shapes():
 
 def test_every_experiment_loads():
     names = list_experiments()
-    assert {"dqn-initial", "ddqn-initial", "dueling-initial", "dqn-v2", "ddqn-v2", "ppo"} <= set(names)
+    paper = {"dqn-initial", "ddqn-initial", "dueling-initial", "cnn-dqn", "dqn-v2", "ddqn-v2", "ppo"}
+    assert paper | {"cnn-dqn-stack", "cnn-ppo"} <= set(names)
     for name in names:
         config = load_experiment(name)
         assert config["name"] == name and config["description"]

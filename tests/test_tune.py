@@ -44,7 +44,7 @@ def states(study: optuna.Study) -> list[TrialState]:
 
 def test_every_study_file_parses_and_ddqn_starts_from_the_paper():
     names = {p.stem for p in STUDIES_DIR.glob("*.yaml")}
-    assert {"dqn", "ddqn", "dueling-ddqn", "ppo", "qrdqn"} <= names
+    assert {"dqn", "ddqn", "dueling-ddqn", "ppo", "qrdqn", "cnn-dqn-stack"} <= names
     for name in names:
         assert load_study(name).n_evals >= 5  # enough evaluations for the pruner to act
     ddqn = load_study("ddqn").space

@@ -1,0 +1,38 @@
+# The paper's CNN DQN (SPEC.md: row cnn-dqn, "Pixel observations", and the DQN family's shared
+# settings): one binarised 120 x 300 frame per observation, no target network, MSE, RMSprop.
+description: CNN DQN on single 120x300 binarised frames, the paper's 134M-parameter CNN, 100 episodes
+method: dqn
+paper_score: 9.31
+env:
+  id: CartPole-v1
+  terminal_reward: -100       # on the terminating step only; truncation at 500 keeps +1 and bootstraps
+  observation: pixels         # render, drop the top 160 rows, every 2nd row and column, white -> 1
+  downsample: 2               # 120 x 300
+  frame_stack: 1              # the paper fed one frame: no velocities
+policy:
+  extractor: paper            # conv 64 3x3, maxpool 2, conv 128 3x3, maxpool 2, flatten (261,632)
+  net_arch: [512, 64]         # dense 512 ReLU, dense 64 ReLU, then 2 linear outputs
+  activation: relu
+  init: he_uniform            # the shared settings' Keras he_uniform weights, zero biases
+  optimizer: rmsprop
+  optimizer_kwargs: {alpha: 0.95, eps: 0.01}   # torch's alpha is Keras's rho; momentum 0
+algo:
+  target_mode: online         # Y = r + gamma * max_a Q(s', a) with the online network
+  learning_rate: 2.5e-4
+  gamma: 0.95
+  buffer_size: 2000           # FIFO replay memory
+  learning_starts: 999        # first gradient step with 1000 stored transitions
+  batch_size: 32
+  train_freq: 1
+  gradient_steps: 1
+  loss: mse
+  max_grad_norm: null         # no gradient clipping
+  exploration_initial_eps: 1.0
+  exploration_final_eps: 0.01
+  exploration_decay: 0.999    # epsilon *= 0.999 per gradient step
+  precision: auto             # speed only: bf16 autocast where the CPU/GPU has it (AMX here), else fp32
+budget:
+  episodes: 100
+  stop_score: 500
+test:
+  episodes: 100
