@@ -1,7 +1,7 @@
 """Pixel costs, all measured in this one run: preprocessing, the paper CNN's step, pixel agents' steps/s.
 
 1. Frames/s of raw ``env.render()`` against the PixelObservation wrapper (render + crop +
-   downsample + binarise): the preprocessing share of render time (goal <= 10%).
+   downsample + binarise), and the preprocessing alone as a share of render time (goal <= 10%).
 2. The paper CNN's batch-32 RMSprop gradient step (PaperDQN.train on real frames in its replay
    buffer): plain fp32 (torch's RMSprop, contiguous layout, glibc's default allocator) against the
    fast path (bf16 autocast on the convolutions, channels_last, ChunkedRMSprop, kept heap). Each
@@ -28,7 +28,7 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 
-from harness.pixels import PixelObservation
+from harness.pixels import CROP_TOP, PixelObservation, binarise
 
 VARIANTS = {
     "plain fp32": ["algo.precision=fp32", "algo.channels_last=false"],
@@ -37,24 +37,43 @@ VARIANTS = {
 }
 
 
-def frames_per_s(frames: int) -> tuple[float, float]:
-    """Raw renders/s and wrapped observations/s on the same visited states."""
+def frame_costs(frames: int, rounds: int = 3) -> dict[str, float]:
+    """Median seconds per frame over alternating rounds, on the same visited states: raw render,
+    the wrapper's observation (render + preprocessing), and the preprocessing alone."""
     env = PixelObservation(gym.make("CartPole-v1", render_mode="rgb_array"))
     env.reset(seed=0)
-    states = [env.unwrapped.state.copy()]
-    for _ in range(frames - 1):
+    states = []
+    for _ in range(frames):
+        states.append(env.unwrapped.state.copy())
         if env.step(env.action_space.sample())[2]:
             env.reset()
-        states.append(env.unwrapped.state.copy())
-    rates = []
-    for call in (env.render, lambda: env.observation(None)):
-        start = time.perf_counter()
+    rendered = []
+    for state in states:
+        env.unwrapped.state = state
+        rendered.append(env.render())
+
+    def render() -> None:
         for state in states:
             env.unwrapped.state = state
+            env.render()
+
+    def observe() -> None:
+        for state in states:
+            env.unwrapped.state = state
+            env.observation(None)
+
+    def preprocess() -> None:
+        for frame in rendered:
+            binarise(frame[CROP_TOP::2, ::2])
+
+    costs: dict[str, list[float]] = {"render": [], "observation": [], "preprocessing": []}
+    for _ in range(rounds):
+        for name, call in (("render", render), ("observation", observe), ("preprocessing", preprocess)):
+            start = time.perf_counter()
             call()
-        rates.append(frames / (time.perf_counter() - start))
+            costs[name].append((time.perf_counter() - start) / frames)
     env.close()
-    return rates[0], rates[1]
+    return {name: statistics.median(values) for name, values in costs.items()}
 
 
 def _cnn_step_times(variant: str, steps: int, threads: int, out: mp.Queue) -> None:
@@ -140,9 +159,13 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=os.cpu_count() or 1, help="torch threads")
     args = parser.parse_args()
 
-    render, observe = frames_per_s(args.frames)
-    share = render / observe - 1
-    print(f"frames/s: render {render:.0f}, wrapper {observe:.0f}: preprocessing {100 * share:.1f}% (<= 10%)")
+    frame_costs(100, rounds=1)  # warm-up: pygame's first frames
+    cost = frame_costs(args.frames)
+    print(
+        f"frames/s: render {1 / cost['render']:.0f}, PixelObservation {1 / cost['observation']:.0f}; "
+        f"preprocessing alone {cost['preprocessing'] * 1e6:.0f} us/frame = "
+        f"{100 * cost['preprocessing'] / cost['render']:.1f}% of render time (goal <= 10%)"
+    )
 
     times = {}
     for variant in VARIANTS:

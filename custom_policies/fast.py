@@ -79,6 +79,20 @@ class ChunkedRMSprop(th.optim.RMSprop):
         options = ("momentum", "centered", "weight_decay", "maximize", "capturable", "differentiable")
         return not any(group[name] for group in self.param_groups for name in options)
 
+    @staticmethod
+    def _update(
+        param: th.Tensor,
+        grad: th.Tensor,
+        square_avg: th.Tensor,
+        alpha: float,
+        eps: float,
+        lr: float,
+        out: th.Tensor | None,
+    ) -> None:
+        """torch's RMSprop arithmetic (no momentum, not centered), the denominator written to ``out``."""
+        square_avg.mul_(alpha).addcmul_(grad, grad, value=1 - alpha)
+        param.addcdiv_(grad, th.sqrt(square_avg, out=out).add_(eps), value=-lr)
+
     @th.no_grad()
     def step(self, closure: Callable[[], float] | None = None) -> float | None:  # type: ignore[override]
         if not self._plain():
@@ -99,11 +113,10 @@ class ChunkedRMSprop(th.optim.RMSprop):
                 state["step"] += 1
                 grad, square_avg = param.grad, state["square_avg"]
                 tensors = (param, grad, square_avg)
-                if all(t.is_contiguous() for t in tensors):
-                    parts = [t.view(-1).split(self.chunk_elements) for t in tensors]
-                else:  # e.g. channels_last convolution weights: one piece, as torch does
-                    parts = [(t,) for t in tensors]
-                for p, g, s in zip(*parts, strict=True):
-                    s.mul_(alpha).addcmul_(g, g, value=1 - alpha)
-                    p.addcdiv_(g, s.sqrt().add_(eps), value=-lr)
+                if not all(t.is_contiguous() for t in tensors):  # e.g. channels_last conv weights
+                    self._update(param, grad, square_avg, alpha, eps, lr, out=None)
+                    continue
+                out = param.new_empty(min(self.chunk_elements, param.numel()))  # reused by every chunk
+                for p, g, s in zip(*(t.view(-1).split(self.chunk_elements) for t in tensors), strict=True):
+                    self._update(p, g, s, alpha, eps, lr, out=out[: len(s)])
         return loss

@@ -24,6 +24,13 @@ class PaperQNetwork(QNetwork):
 
     features_dtype: th.dtype | None = None
 
+    def head(self, features: th.Tensor) -> th.Tensor:
+        """Q-values from features: the dense layers after the features extractor."""
+        return self.q_net(features)
+
+    def forward(self, obs: PyTorchObs) -> th.Tensor:
+        return self.head(self.extract_features(obs, self.features_extractor))
+
     def extract_features(self, obs: PyTorchObs, features_extractor: nn.Module) -> th.Tensor:
         if self.features_dtype is None:
             return super().extract_features(obs, features_extractor)
@@ -43,8 +50,8 @@ class DuelingQNetwork(PaperQNetwork):
         self.value_head = nn.Linear(hidden, 1)
         self.advantage_head = nn.Linear(hidden, int(self.action_space.n))
 
-    def forward(self, obs: PyTorchObs) -> th.Tensor:
-        hidden = self.trunk(self.extract_features(obs, self.features_extractor))
+    def head(self, features: th.Tensor) -> th.Tensor:
+        hidden = self.trunk(features)
         advantage = self.advantage_head(hidden)
         return self.value_head(hidden) + advantage - advantage.mean(dim=1, keepdim=True)
 
