@@ -38,8 +38,9 @@ VARIANTS = {
 
 
 def frame_costs(frames: int, rounds: int = 3) -> dict[str, float]:
-    """Median seconds per frame over alternating rounds, on the same visited states: raw render,
-    the wrapper's observation (render + preprocessing), and the preprocessing alone."""
+    """Median seconds per frame over rounds, on the same visited states: raw render, the wrapper's
+    observation (render + preprocessing), and the preprocessing alone, timed right after each
+    render as the wrapper runs it (the fresh frame still in cache)."""
     env = PixelObservation(gym.make("CartPole-v1", render_mode="rgb_array"))
     env.reset(seed=0)
     states = []
@@ -47,31 +48,23 @@ def frame_costs(frames: int, rounds: int = 3) -> dict[str, float]:
         states.append(env.unwrapped.state.copy())
         if env.step(env.action_space.sample())[2]:
             env.reset()
-    rendered = []
-    for state in states:
-        env.unwrapped.state = state
-        rendered.append(env.render())
-
-    def render() -> None:
+    costs: dict[str, list[float]] = {"render": [], "observation": [], "preprocessing": []}
+    for _ in range(rounds):
+        render = preprocess = 0.0
         for state in states:
             env.unwrapped.state = state
-            env.render()
-
-    def observe() -> None:
+            start = time.perf_counter()
+            frame = env.render()
+            rendered = time.perf_counter()
+            binarise(frame[CROP_TOP::2, ::2])
+            render, preprocess = render + rendered - start, preprocess + time.perf_counter() - rendered
+        start = time.perf_counter()
         for state in states:
             env.unwrapped.state = state
             env.observation(None)
-
-    def preprocess() -> None:
-        for frame in rendered:
-            binarise(frame[CROP_TOP::2, ::2])
-
-    costs: dict[str, list[float]] = {"render": [], "observation": [], "preprocessing": []}
-    for _ in range(rounds):
-        for name, call in (("render", render), ("observation", observe), ("preprocessing", preprocess)):
-            start = time.perf_counter()
-            call()
-            costs[name].append((time.perf_counter() - start) / frames)
+        costs["observation"].append((time.perf_counter() - start) / frames)
+        costs["render"].append(render / frames)
+        costs["preprocessing"].append(preprocess / frames)
     env.close()
     return {name: statistics.median(values) for name, values in costs.items()}
 

@@ -42,9 +42,9 @@ ESTIMATE_S = {
     "dqn-zoo": 80,
     "qrdqn-zoo": 90,
     "trpo-zoo": 60,
-    "cnn-dqn": 1800,
+    "cnn-dqn": 2500,
     "cnn-dqn-stack": 2100,
-    "cnn-ppo": 1700,
+    "cnn-ppo": 3100,
 }
 QUICK_ESTIMATE_S = 6
 

@@ -21,6 +21,12 @@ COMMAND = ["--quick", "--only", "dqn-initial", "ppo", "--seeds", "2", "--jobs", 
 RUNS = [f"{exp}/seed-{seed}" for exp in ("dqn-initial", "ppo") for seed in (0, 1)]
 
 
+def default_sigint() -> None:
+    """SIGINT back to its default in the child, even when the tests run under a shell that ignores it
+    (a background job without job control), so that the Ctrl-C test sees what a terminal user sees."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def reproduce(base: Path, *extra: str, **popen) -> subprocess.Popen:
     env = {**os.environ, "SDL_VIDEODRIVER": "dummy"}
     args = [
@@ -34,6 +40,7 @@ def reproduce(base: Path, *extra: str, **popen) -> subprocess.Popen:
         str(base / "results"),
         *extra,
     ]
+    popen.setdefault("preexec_fn", default_sigint)
     return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, **popen)
 
 
