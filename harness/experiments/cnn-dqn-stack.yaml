@@ -26,7 +26,9 @@ algo:
   gamma: 0.99
   buffer_size: 50000
   optimize_memory_usage: true
-  replay_buffer_kwargs: {handle_timeout_termination: false}   # SB3 needs this with the line above
+  # SB3 needs the next line with the one above: the cut at 500 steps is then stored as terminal
+  # (no bootstrap there), unlike the state experiments; it only concerns episodes that succeed.
+  replay_buffer_kwargs: {handle_timeout_termination: false}
   learning_starts: 2000
   batch_size: 32
   train_freq: 1               # every vec-env step, i.e. every 4 transitions
