@@ -1,8 +1,8 @@
 # SB3 PPO with a CNN policy on stacked binarised frames: the pixel agent that should learn.
 # Not in the paper. Frames are the paper's binarised CartPole render (SPEC.md, "Pixel observations")
 # subsampled to 60 x 150 (downsample 4 from the 400 x 600 render), 8 frames stacked so that
-# velocities are visible: at this resolution the pole tip moves about 0.3 px per step, so 4 frames
-# show little motion (a 4-frame, 2e5-step run: test 105.7; this one: 161.5, seed 0). Settings follow
+# velocities are visible (the pole tip moves about 0.3 px per step at this resolution). Seed 0:
+# test 161.5; a 4-frame, 2e5-step run: 105.7, with about the same learning per step. Settings follow
 # rl-zoo3's Atari PPO (n_steps 128, 4 epochs, batch 256) with CartPole's horizon (gamma 0.99,
 # GAE 0.95) and the paper's PPO reward (0 on termination).
 description: SB3 PPO, NatureCNN on 8 stacked 60x150 binarised frames, 8 envs, 3e5 steps
