@@ -1,11 +1,11 @@
 # SB3 PPO with a CNN policy on stacked binarised frames: the pixel agent that should learn.
 # Not in the paper. Frames are the paper's binarised CartPole render (SPEC.md, "Pixel observations")
-# subsampled to 60 x 150 (downsample 4 from the 400 x 600 render), 8 frames stacked so that
-# velocities are visible (the pole tip moves about 0.3 px per step at this resolution). Seed 0:
-# test 161.5; a 4-frame, 2e5-step run: 105.7, with about the same learning per step. Settings follow
+# subsampled to 60 x 150 (downsample 4 from the 400 x 600 render), 4 frames stacked so that
+# velocities are visible. Seed 0, 2 threads alone: test 220.6 in 50 min (8 frames x 3e5 steps:
+# 161.5; 4 frames x 2e5: 105.7; learning per step was the same, the budget decides). Settings follow
 # rl-zoo3's Atari PPO (n_steps 128, 4 epochs, batch 256) with CartPole's horizon (gamma 0.99,
 # GAE 0.95) and the paper's PPO reward (0 on termination).
-description: SB3 PPO, NatureCNN on 8 stacked 60x150 binarised frames, 8 envs, 3e5 steps
+description: SB3 PPO, NatureCNN on 4 stacked 60x150 binarised frames, 8 envs, 5e5 steps
 method: sb3-ppo
 paper_score: null
 env:
@@ -13,7 +13,7 @@ env:
   terminal_reward: 0
   observation: pixels
   downsample: 4               # 60 x 150
-  frame_stack: 8              # oldest to newest on the channel axis
+  frame_stack: 4              # oldest to newest on the channel axis
   n_envs: 8
 policy:
   extractor: nature           # SB3's NatureCNN: 8x8/4, 4x4/2, 3x3/1 convolutions, dense 512
@@ -29,6 +29,6 @@ algo:
   ent_coef: 0.0
   vf_coef: 0.5
 budget:
-  timesteps: 300000
+  timesteps: 500000
 test:
   episodes: 100
