@@ -24,8 +24,9 @@ from harness.train import train
 
 
 def harness_steps_per_s(steps: int, seed: int) -> float:
-    config = load_experiment("ddqn-initial", ["budget.episodes=100000", "budget.stop_score=null"])
-    config["budget"] = {"timesteps": steps, "episodes": None, "stop_score": None}
+    config = load_experiment(
+        "ddqn-initial", ["budget.episodes=null", f"budget.timesteps={steps}", "budget.stop_score=null"]
+    )
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
         train(config, seed, Path(tmp) / "run", progress_bar=False)

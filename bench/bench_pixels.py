@@ -73,10 +73,10 @@ def _cnn_step_times(variant: str, steps: int, threads: int, out: mp.Queue) -> No
     """In a fresh process: seconds per PaperDQN gradient step of the paper CNN for ``variant``."""
     from stable_baselines3.common.logger import Logger
 
-    from custom_policies.fast import keep_freed_memory
+    from custom_policies.memory import keep_freed_memory
+    from harness.build import build_model
     from harness.config import load_experiment
     from harness.envs import make_vec_env
-    from harness.registry import build_model
 
     th.set_num_threads(threads)
     fast = variant != "plain fp32"
@@ -86,7 +86,7 @@ def _cnn_step_times(variant: str, steps: int, threads: int, out: mp.Queue) -> No
     env = make_vec_env(config, seed=0)
     model = build_model(config, env, seed=0)
     if not fast:  # torch's own RMSprop with the same settings
-        kwargs = config["policy"]["optimizer_kwargs"]
+        kwargs = config.policy["optimizer_kwargs"]
         model.policy.optimizer = th.optim.RMSprop(model.q_net.parameters(), lr=2.5e-4, **kwargs)
     model.set_logger(Logger(folder=None, output_formats=[]))
     obs = env.reset()
@@ -131,9 +131,11 @@ def training_steps_per_s(experiment: str, steps: int, threads: int) -> float:
                 self.started = (self.num_timesteps, time.perf_counter())
             return True
 
-    config = load_experiment(experiment)
-    start_at = config["algo"].get("learning_starts", 0)
-    config["budget"]["timesteps"] = start_at + steps
+    start_at = load_experiment(experiment).algo.get("learning_starts", 0)
+    budget = [f"budget.timesteps={start_at + steps}"]
+    if load_experiment(experiment).budget.episodes:
+        budget += ["budget.episodes=null", "budget.stop_score=null"]
+    config = load_experiment(experiment, budget)
     th.set_num_threads(threads)
     clock = Clock(start_at)
     with tempfile.TemporaryDirectory() as tmp:

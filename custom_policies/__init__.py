@@ -1,9 +1,14 @@
-"""Stable-Baselines3 extensions for the paper's methods, each in one small module."""
+"""Stable-Baselines3 extensions for the paper's methods, in SB3's layout: one folder per algorithm.
 
-from custom_policies.dqn import PaperDQN
+``dqn/`` (PaperDQN, its Q-networks and policy), ``ppo/`` (PaperPPO, its policy and rollout buffer),
+``extractors`` (PaperCNN), ``optimizers`` (ChunkedRMSprop), ``initializers`` (Keras weight init),
+``precision`` (autocast dtype), ``memory`` (glibc heap setting), ``metrics`` (the algorithm-logger
+contract). Nothing here imports the harness.
+"""
+
+from custom_policies.dqn import DuelingQNetwork, PaperDQN, PaperQPolicy
 from custom_policies.extractors import PaperCNN
-from custom_policies.policies import DuelingQNetwork, PaperActorCriticPolicy, PaperQPolicy
-from custom_policies.ppo import PaperPPO, RewardToGoRolloutBuffer
+from custom_policies.ppo import PaperActorCriticPolicy, PaperPPO, RewardToGoRolloutBuffer
 
 __all__ = [
     "DuelingQNetwork",

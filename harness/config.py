@@ -1,194 +1,221 @@
-"""Experiment configs: one YAML file each, validated on load, with ``--set key=value`` overrides."""
+"""Experiment configs: a YAML file is checked (:mod:`harness.schema`), then resolved once into a typed
+:class:`Experiment` that holds every value that takes effect.
+
+Resolution, in order: the method's class defaults (its signature), the keys the method fixes, the
+method's policy defaults, then the YAML. A run folder's config.yaml is :meth:`Experiment.to_dict`:
+reading it back (:func:`read_run_config`) takes the values as written, without today's defaults.
+"""
 
 from __future__ import annotations
 
 import copy
-import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from harness.errors import HarnessError
+from harness.methods import METHODS, Method, get_method
+from harness.schema import check_algo_value, check_shape
+from harness.yamlio import dump_yaml, parse_yaml, read_mapping
 
 EXPERIMENTS_DIR = Path(__file__).parent / "experiments"
-SECTIONS = ("description", "method", "paper_score", "env", "policy", "algo", "budget", "test", "provenance")
-REQUIRED = ("description", "method", "env", "algo", "budget")
-OBSERVATIONS = ("state", "pixels")
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads 1e-3 as a float (YAML 1.1 wants 1.0e-3)."""
+@dataclass(frozen=True)
+class EnvSpec:
+    """CartPole as an experiment sees it (SPEC.md: environment, reward shaping, pixels)."""
+
+    id: str = "CartPole-v1"
+    terminal_reward: float | None = None  # the reward of a terminating step; None: unshaped
+    observation: str = "state"  # state | pixels
+    frame_stack: int = 1
+    n_envs: int = 1
+    downsample: int | None = None  # pixels only: every N-th row and column
+
+    @property
+    def pixels(self) -> bool:
+        return self.observation == "pixels"
 
 
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(
-        r"^[-+]?(?:\d[\d_]*(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?$|^[-+]?\.(?:inf|Inf|INF)$|^\.(?:nan|NaN|NAN)$"
-    ),
-    list("-+0123456789."),
-)
+@dataclass(frozen=True)
+class EvalStop:
+    """Stop once ``episodes`` greedy evaluation episodes, every ``every`` env steps, average ``score``."""
+
+    every: int
+    episodes: int
+    score: float
 
 
-def parse_yaml(text: str, source: str) -> Any:
-    try:
-        return yaml.load(text, Loader=_Loader)
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark is not None else ""
-        raise HarnessError(f"{source}: malformed YAML{where}: {getattr(error, 'problem', error)}") from None
+@dataclass(frozen=True)
+class Budget:
+    episodes: int | None = None
+    timesteps: int | None = None
+    stop_score: float | None = None  # the paper's rule: stop at the first training episode this long
+    eval_stop: EvalStop | None = None
 
 
-def _is_int(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool)
+@dataclass(frozen=True)
+class Experiment:
+    """A resolved experiment: every hyperparameter that takes effect, in one typed object.
+
+    ``policy`` and ``algo`` hold the method's keys under the harness's and SB3's names (they differ
+    per method); the other sections are typed.
+    """
+
+    name: str
+    description: str
+    method: str
+    env: EnvSpec
+    policy: Mapping[str, Any]
+    algo: Mapping[str, Any]
+    budget: Budget
+    test_episodes: int = 100
+    paper_score: float | None = None
+    group: str = "custom"
+    estimate_s: float | None = None  # seconds per run on the 2-core reference machine
+    provenance: Mapping[str, Any] | None = None
+
+    @property
+    def pixels(self) -> bool:
+        return self.env.pixels
+
+    def to_dict(self) -> dict[str, Any]:
+        """The experiment-YAML layout, every value spelled out (what config.yaml holds)."""
+        stop = self.budget.eval_stop
+        data: dict[str, Any] = {
+            "name": self.name,
+            "description": self.description,
+            "method": self.method,
+            "paper_score": self.paper_score,
+            "group": self.group,
+            "estimate_s": self.estimate_s,
+            "env": vars(self.env).copy(),
+            "policy": copy.deepcopy(dict(self.policy)),
+            "algo": copy.deepcopy(dict(self.algo)),
+            "budget": {**vars(self.budget), "eval_stop": None if stop is None else vars(stop).copy()},
+            "test": {"episodes": self.test_episodes},
+        }
+        if self.provenance is not None:
+            data["provenance"] = copy.deepcopy(dict(self.provenance))
+        return data
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], name: str) -> Experiment:
+        """An experiment from :meth:`to_dict` output, values as written (missing ones: the defaults)."""
+        budget = dict(data.get("budget") or {})
+        stop = budget.pop("eval_stop", None)
+        return cls(
+            name=str(data.get("name", name)),
+            description=str(data.get("description", "")),
+            method=str(data["method"]),
+            env=EnvSpec(**(data.get("env") or {})),
+            policy=dict(data.get("policy") or {}),
+            algo=dict(data.get("algo") or {}),
+            budget=Budget(**budget, eval_stop=EvalStop(**stop) if stop else None),
+            test_episodes=int((data.get("test") or {}).get("episodes", 100)),
+            paper_score=data.get("paper_score"),
+            group=str(data.get("group", "custom")),
+            estimate_s=data.get("estimate_s"),
+            provenance=data.get("provenance"),
+        )
 
 
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+def _fixed(method: Method, section: str) -> dict[str, Any]:
+    return {path.split(".")[1]: v for path, v in method.fixed.items() if path.startswith(f"{section}.")}
 
 
-def _check(condition: bool, source: str, key: str, allowed: str, value: Any) -> None:
-    if not condition:
-        raise HarnessError(f"{source}: {key} must be {allowed}, got {value!r}")
+def _layered(
+    defaults: Mapping[str, Any], fixed: Mapping[str, Any], given: Mapping[str, Any]
+) -> dict[str, Any]:
+    """given over fixed over defaults, in reading order: the YAML's keys first, then the rest."""
+    merged = {**defaults, **fixed, **copy.deepcopy(dict(given))}
+    return {key: merged[key] for key in dict.fromkeys([*given, *fixed, *defaults])}
 
 
-# Shape checks of the non-algo sections: key -> (test, what is allowed).
-_RULES: dict[str, dict[str, tuple[Any, str]]] = {
-    "env": {
-        "id": (lambda v: isinstance(v, str) and bool(v), "a gymnasium id such as CartPole-v1"),
-        "terminal_reward": (lambda v: v is None or _is_number(v), "a number or null (no shaping)"),
-        "observation": (lambda v: v in OBSERVATIONS, f"one of {OBSERVATIONS}"),
-        "frame_stack": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
-        "n_envs": (lambda v: _is_int(v) and v >= 1, "an integer >= 1"),
-        "downsample": (lambda v: _is_int(v) and v >= 1, "an integer >= 1 (every N-th pixel)"),
-    },
-    "policy": {
-        "net_arch": (
-            lambda v: (
-                (isinstance(v, list) and all(_is_int(x) and x > 0 for x in v))
-                or (isinstance(v, dict) and set(v) <= {"pi", "vf", "qf"})
-            ),
-            "a list of positive layer sizes, or a dict with pi/vf lists",
+def _check_fixed(raw: Mapping[str, Any], method: Method, source: str) -> None:
+    """A key the method decides may be restated, not changed; the error names the method to use."""
+    for path, value in method.fixed.items():
+        section, key = path.split(".")
+        given = (raw.get(section) or {}).get(key, value)
+        if given != value:
+            others = [
+                name
+                for name, other in METHODS.items()
+                if other.algo_class is method.algo_class and other.fixed.get(path) == given
+            ]
+            hint = f"use method: {' or '.join(others)}" if others else "no method has that value"
+            raise HarnessError(
+                f"{source}: {path} is decided by method {raw['method']} ({value!r}), got {given!r}; {hint}"
+            )
+
+
+def _resolve_algo(raw: Mapping[str, Any], method: Method, source: str) -> dict[str, Any]:
+    defaults = method.algo_defaults()
+    for key, value in raw["algo"].items():
+        if key not in defaults:
+            raise HarnessError(
+                f"{source}: unknown key algo.{key} for method {raw['method']} "
+                f"({method.algo_class.__name__}); allowed: {', '.join(sorted(defaults))}"
+            )
+        check_algo_value(source, key, value, defaults[key])
+    return _layered(defaults, _fixed(method, "algo"), raw["algo"])
+
+
+def _resolve_policy(
+    raw: Mapping[str, Any], method: Method, algo: Mapping[str, Any], pixels: bool, source: str
+) -> dict[str, Any]:
+    given = raw.get("policy") or {}
+    supported = method.policy_keys()
+    for key in given:
+        if key not in supported:
+            raise HarnessError(
+                f"{source}: policy.{key} is not supported by method {raw['method']} "
+                f"({method.policy_class.__name__})"
+            )
+    if given.get("ortho_init") and given.get("init", "sb3") != "sb3":
+        raise HarnessError(f"{source}: policy.ortho_init: true conflicts with policy.init {given['init']}")
+    defaults = {k: v for k, v in method.policy_defaults(given, algo, pixels).items() if k in supported}
+    return _layered(defaults, _fixed(method, "policy"), given)
+
+
+def validate(raw: Mapping[str, Any], source: str, name: str) -> Experiment:
+    """Check ``raw`` (an experiment YAML's mapping) and resolve it; ``raw`` is not changed.
+
+    Raises HarnessError naming ``source``, the key and what is allowed.
+    """
+    if not isinstance(raw, Mapping):
+        raise HarnessError(f"{source}: an experiment must be a YAML mapping, got {type(raw).__name__}")
+    check_shape(raw, source)
+    method = get_method(raw["method"], source)
+    _check_fixed(raw, method, source)
+    env_given = raw.get("env") or {}
+    pixels = env_given.get("observation") == "pixels"
+    env = EnvSpec(**{"downsample": 2 if pixels else None, **env_given})
+    algo = _resolve_algo(raw, method, source)
+    budget = dict(raw["budget"])
+    stop = budget.pop("eval_stop", None)
+    return Experiment(
+        name=name,
+        description=raw["description"],
+        method=raw["method"],
+        env=env,
+        policy=_resolve_policy(raw, method, algo, pixels, source),
+        algo=algo,
+        budget=Budget(
+            **budget,
+            eval_stop=EvalStop(int(stop["every"]), int(stop["episodes"]), stop["score"]) if stop else None,
         ),
-        "activation": (lambda v: v in ("relu", "tanh", "elu", "leaky_relu"), "relu, tanh, elu or leaky_relu"),
-        "init": (lambda v: v in ("sb3", "he_uniform", "glorot_uniform"), "sb3, he_uniform or glorot_uniform"),
-        "dueling": (lambda v: isinstance(v, bool), "true or false"),
-        "optimizer": (lambda v: v in ("adam", "rmsprop", "sgd", "adamw"), "adam, rmsprop, sgd or adamw"),
-        "optimizer_kwargs": (lambda v: isinstance(v, dict), "a mapping of torch optimizer arguments"),
-        "ortho_init": (lambda v: isinstance(v, bool), "true or false"),
-        "n_quantiles": (lambda v: _is_int(v) and v > 0, "a positive integer"),
-        "extractor": (lambda v: v in ("paper", "nature"), "paper or nature (SB3 NatureCNN)"),
-    },
-    "budget": {
-        "episodes": (lambda v: v is None or (_is_int(v) and v > 0), "a positive integer or null"),
-        "timesteps": (lambda v: v is None or (_is_int(v) and v > 0), "a positive integer or null"),
-        "stop_score": (lambda v: v is None or (_is_number(v) and v > 0), "a positive number or null"),
-        "eval_stop": (
-            lambda v: (
-                v is None
-                or (
-                    isinstance(v, dict)
-                    and set(v) == {"every", "episodes", "score"}
-                    and all(_is_number(x) and x > 0 for x in v.values())
-                )
-            ),
-            "null or {every: env steps, episodes: N, score: S} (stop once a greedy evaluation reaches S)",
-        ),
-    },
-    "test": {
-        "episodes": (lambda v: _is_int(v) and v > 0, "a positive integer"),
-    },
-}
-
-# Value checks of algo keys, by SB3's names.
-_POSITIVE = {
-    "learning_rate",
-    "vf_learning_rate",
-    "buffer_size",
-    "batch_size",
-    "n_steps",
-    "n_epochs",
-    "vf_n_epochs",
-    "target_kl",
-    "n_quantiles",
-    "n_critic_updates",
-    "cg_max_steps",
-    "cg_damping",
-    "clip_range",
-    "max_grad_norm",
-}
-_UNIT = {
-    "gamma",
-    "gae_lambda",
-    "tau",
-    "exploration_initial_eps",
-    "exploration_final_eps",
-    "exploration_decay",
-    "exploration_fraction",
-}
-_NON_NEGATIVE = {"learning_starts", "ent_coef", "vf_coef"}
-SCHEDULE = re.compile(r"^lin_(\d+(?:\.\d*)?(?:[eE][-+]?\d+)?)$")
-
-
-def _check_algo_value(source: str, key: str, value: Any) -> None:
-    if isinstance(value, str) and key in ("learning_rate", "clip_range"):
-        _check(bool(SCHEDULE.match(value)), source, f"algo.{key}", "a positive number or lin_<start>", value)
-        return
-    if key in _POSITIVE:
-        ok = (_is_number(value) and value > 0) or (key in ("target_kl", "max_grad_norm") and value is None)
-        _check(ok, source, f"algo.{key}", "a positive number", value)
-    elif key in _UNIT:
-        _check(_is_number(value) and 0 < value <= 1, source, f"algo.{key}", "a number in (0, 1]", value)
-    elif key in _NON_NEGATIVE:
-        _check(_is_number(value) and value >= 0, source, f"algo.{key}", "a number >= 0", value)
-
-
-def validate(config: dict[str, Any], source: str) -> dict[str, Any]:
-    """Check every section and key; raise HarnessError naming the file, the key and what is allowed."""
-    from harness.registry import check_method_keys  # the registry knows each algorithm's own keys
-
-    if not isinstance(config, dict):
-        raise HarnessError(f"{source}: an experiment must be a YAML mapping, got {type(config).__name__}")
-    for key in config:
-        _check(key in SECTIONS, source, "each top-level key", f"one of {SECTIONS}", key)
-    for key in REQUIRED:
-        if key not in config:
-            raise HarnessError(f"{source}: missing required key {key!r}")
-    _check(
-        config.get("paper_score") is None or _is_number(config["paper_score"]),
-        source,
-        "paper_score",
-        "a number or null",
-        config.get("paper_score"),
+        test_episodes=(raw.get("test") or {}).get("episodes", 100),
+        paper_score=raw.get("paper_score"),
+        group=raw.get("group", "custom"),
+        estimate_s=raw.get("estimate_s"),
+        provenance=copy.deepcopy(raw.get("provenance")),
     )
-    for section, rules in _RULES.items():
-        values = config.setdefault(section, {})
-        _check(isinstance(values, dict), source, section, "a mapping", values)
-        for key, value in values.items():
-            if key not in rules:
-                raise HarnessError(f"{source}: unknown key {section}.{key}; allowed: {', '.join(rules)}")
-            test, allowed = rules[key]
-            _check(test(value), source, f"{section}.{key}", allowed, value)
-    _check(isinstance(config["algo"], dict), source, "algo", "a mapping", config["algo"])
-    for key, value in config["algo"].items():
-        _check_algo_value(source, key, value)
-    budget = config["budget"]
-    if (budget.get("episodes") is None) == (budget.get("timesteps") is None):
-        raise HarnessError(f"{source}: budget needs exactly one of budget.episodes and budget.timesteps")
-    config["env"].setdefault("id", "CartPole-v1")
-    config["env"].setdefault("observation", "state")
-    config["env"].setdefault("frame_stack", 1)
-    config["env"].setdefault("n_envs", 1)
-    if config["env"]["observation"] == "pixels":
-        config["env"].setdefault("downsample", 2)
-    config["test"].setdefault("episodes", 100)
-    check_method_keys(config, source)
-    return config
 
 
 def set_key(config: dict[str, Any], path: str, value: Any, source: str) -> None:
-    """Set the dotted ``path`` (e.g. ``algo.learning_rate``) in ``config`` in place."""
+    """Set the dotted ``path`` (e.g. ``algo.learning_rate``) in the raw mapping ``config``, in place."""
     keys = path.strip().split(".")
     if not all(keys):
         raise HarnessError(f"{source}: expected section.key=value, e.g. algo.learning_rate=1e-3")
@@ -200,26 +227,28 @@ def set_key(config: dict[str, Any], path: str, value: Any, source: str) -> None:
     node[keys[-1]] = value
 
 
-def apply_overrides(config: dict[str, Any], overrides: Iterable[str], source: str) -> dict[str, Any]:
-    """Apply ``section.key=value`` strings (values parsed as YAML) to a copy of ``config``."""
-    config = copy.deepcopy(config)
+def apply_overrides(raw: Mapping[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
+    """A copy of ``raw`` with ``section.key=value`` strings applied (values parsed as YAML)."""
+    result = copy.deepcopy(dict(raw))
     for item in overrides:
         path, sep, text = item.partition("=")
         if not sep:
             raise HarnessError(f"--set {item!r}: expected section.key=value, e.g. algo.learning_rate=1e-3")
-        set_key(config, path, parse_yaml(text, f"--set {item!r}"), f"--set {item!r}")
-    return validate(config, f"{source} with --set")
+        set_key(result, path, parse_yaml(text, f"--set {item!r}"), f"--set {item!r}")
+    return result
 
 
-def experiment_path(name: str) -> Path:
-    """The YAML of a named experiment, or ``name`` itself if it is a path to a YAML file."""
+def find_yaml(name: str, folder: Path, kind: str) -> Path:
+    """``name`` as a path to a YAML file, else ``folder/NAME.yaml``; one-line errors for either."""
     candidate = Path(name)
-    if candidate.suffix in (".yaml", ".yml") and candidate.is_file():
+    if candidate.suffix in (".yaml", ".yml"):
+        if not candidate.is_file():
+            raise HarnessError(f"{kind} file not found: {candidate}")
         return candidate
-    path = EXPERIMENTS_DIR / f"{name}.yaml"
+    path = folder / f"{name}.yaml"
     if not path.is_file():
-        known = ", ".join(list_experiments())
-        raise HarnessError(f"unknown experiment {name!r}; known: {known}")
+        known = ", ".join(sorted(p.stem for p in folder.glob("*.yaml")))
+        raise HarnessError(f"unknown {kind} {name!r}; known: {known}")
     return path
 
 
@@ -227,27 +256,27 @@ def list_experiments() -> list[str]:
     return sorted(path.stem for path in EXPERIMENTS_DIR.glob("*.yaml"))
 
 
-def load_experiment(name: str, overrides: Iterable[str] = ()) -> dict[str, Any]:
-    """Load, validate and override an experiment; ``name`` is recorded in the returned config."""
-    path = experiment_path(name)
-    config = validate(parse_yaml(path.read_text(), str(path)), str(path))
+def load_raw(name: str) -> tuple[dict[str, Any], Path]:
+    """An experiment's YAML mapping as written, and its path."""
+    path = find_yaml(name, EXPERIMENTS_DIR, "experiment")
+    return read_mapping(path), path
+
+
+def load_experiment(name: str, overrides: Iterable[str] = ()) -> Experiment:
+    """Load, override and resolve an experiment (a name in harness/experiments/ or a YAML path)."""
+    raw, path = load_raw(name)
     overrides = list(overrides)
-    if overrides:
-        config = apply_overrides(config, overrides, str(path))
-    config["name"] = path.stem
-    return config
+    source = f"{path} with --set" if overrides else str(path)
+    return validate(apply_overrides(raw, overrides), source, path.stem)
 
 
-def load_config_file(path: Path) -> dict[str, Any]:
-    """Load a resolved config.yaml from a run folder."""
-    config = parse_yaml(path.read_text(), str(path))
-    if not isinstance(config, dict):
-        raise HarnessError(f"{path}: a run's config must be a YAML mapping")
-    name, seed = config.pop("name", path.parent.parent.name), config.pop("seed", None)
-    config = validate(config, str(path))
-    config.update(name=name, seed=seed)
-    return config
+def read_run_config(path: Path) -> tuple[Experiment, int | None]:
+    """A run folder's config.yaml as written, and its seed (no re-resolution against today's code)."""
+    data = read_mapping(path)
+    if "method" not in data:
+        raise HarnessError(f"{path}: not a run config (no method)")
+    return Experiment.from_dict(data, name=path.parent.parent.name), data.get("seed")
 
 
-def dump_config(config: dict[str, Any]) -> str:
-    return yaml.safe_dump(config, sort_keys=False)
+def dump_run_config(config: Experiment, seed: int) -> str:
+    return dump_yaml({**config.to_dict(), "seed": seed})

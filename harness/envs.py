@@ -9,6 +9,7 @@ import gymnasium as gym
 from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecFrameStack
 
+from harness.config import Experiment
 from harness.pixels import PixelObservation
 
 
@@ -19,7 +20,7 @@ class TerminalReward(gym.Wrapper):
     and the usual +1 when the episode is cut at 500 steps.
     """
 
-    def __init__(self, env: gym.Env, terminal_reward: float) -> None:
+    def __init__(self, env: gym.Env[Any, Any], terminal_reward: float) -> None:
         super().__init__(env)
         self.terminal_reward = float(terminal_reward)
 
@@ -30,37 +31,31 @@ class TerminalReward(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
-def is_pixel(config: dict[str, Any]) -> bool:
-    return config["env"].get("observation") == "pixels"
-
-
-def make_env(config: dict[str, Any], render_mode: str | None = None) -> gym.Env:
+def make_env(config: Experiment, render_mode: str | None = None) -> gym.Env[Any, Any]:
     """One environment as the experiment describes it (without Monitor; SB3 adds that outermost).
 
     Pixel experiments always render rgb_array frames: they are the observation.
     """
-    env_config = config["env"]
-    pixels = is_pixel(config)
-    env = gym.make(env_config["id"], render_mode="rgb_array" if pixels else render_mode)
-    if env_config.get("terminal_reward") is not None:
-        env = TerminalReward(env, env_config["terminal_reward"])
-    if pixels:
-        env = PixelObservation(env, env_config["downsample"])
+    spec = config.env
+    env = gym.make(spec.id, render_mode="rgb_array" if spec.pixels else render_mode)
+    if spec.terminal_reward is not None:
+        env = TerminalReward(env, spec.terminal_reward)
+    if spec.pixels:
+        env = PixelObservation(env, spec.downsample or 2)
     return env
 
 
-def frame_stack(vec_env: VecEnv, config: dict[str, Any]) -> VecEnv:
+def frame_stack(vec_env: VecEnv, config: Experiment) -> VecEnv:
     """SB3's VecFrameStack over the channel axis (oldest frame first), if the experiment stacks frames."""
-    stack = config["env"]["frame_stack"]
+    stack = config.env.frame_stack
     if stack == 1:
         return vec_env
-    return VecFrameStack(vec_env, stack, channels_order="first" if is_pixel(config) else None)
+    return VecFrameStack(vec_env, stack, channels_order="first" if config.pixels else None)
 
 
-def make_vec_env(config: dict[str, Any], seed: int) -> VecEnv:
+def make_vec_env(config: Experiment, seed: int) -> VecEnv:
     """SB3's ``make_vec_env`` over :func:`make_env`: Monitor outermost, so it records shaped rewards."""
-    env_config = config["env"]
     vec_env = sb3_make_vec_env(
-        partial(make_env, config), n_envs=env_config["n_envs"], seed=seed, vec_env_cls=DummyVecEnv
+        partial(make_env, config), n_envs=config.env.n_envs, seed=seed, vec_env_cls=DummyVecEnv
     )
     return frame_stack(vec_env, config)

@@ -5,10 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
+import numpy as np
 from gymnasium.wrappers import RecordVideo
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
+from harness.config import Experiment
 from harness.envs import frame_stack, make_env
 
 TEST_SEED_BASE = 1_000_000  # final test episodes (harness.evaluate)
@@ -21,8 +24,8 @@ def held_out_seeds(episodes: int, base: int = TEST_SEED_BASE) -> list[int]:
     return [base + i for i in range(episodes)]
 
 
-def _episode_env(config: dict[str, Any], video_dir: Path | None) -> VecEnv:
-    def make() -> Any:
+def _episode_env(config: Experiment, video_dir: Path | None) -> VecEnv:
+    def make() -> gym.Env[Any, Any]:
         if video_dir is None:
             return make_env(config)
         env = make_env(config, render_mode="rgb_array")
@@ -35,7 +38,7 @@ def _episode_env(config: dict[str, Any], video_dir: Path | None) -> VecEnv:
 
 
 def run_episodes(
-    model: BaseAlgorithm, config: dict[str, Any], seeds: list[int], video_dir: Path | None = None
+    model: BaseAlgorithm, config: Experiment, seeds: list[int], video_dir: Path | None = None
 ) -> list[int]:
     """Scores (episode lengths) of greedy episodes (argmax Q / most probable action), one per seed."""
     env = _episode_env(config, video_dir)
@@ -45,7 +48,8 @@ def run_episodes(
         obs = env.reset()
         steps, done = 0, False
         while not done:
-            action, _ = model.predict(obs, deterministic=True)  # type: ignore[arg-type]
+            assert isinstance(obs, np.ndarray)  # CartPole's spaces are Boxes, never dicts or tuples
+            action, _ = model.predict(obs, deterministic=True)
             obs, _, dones, _ = env.step(action)
             steps, done = steps + 1, bool(dones[0])
         scores.append(steps)

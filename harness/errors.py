@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
+from typing import NoReturn
 
 
 class HarnessError(Exception):
@@ -14,7 +15,7 @@ class HarnessError(Exception):
 class ArgumentParser(argparse.ArgumentParser):
     """argparse whose usage errors are one line on stderr with exit status 2."""
 
-    def error(self, message: str) -> None:  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         sys.stderr.write(f"{self.prog}: error: {message}\n")
         raise SystemExit(2)
 

@@ -5,17 +5,20 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from harness.config import load_config_file
+from harness.build import load_model
+from harness.config import read_run_config
 from harness.episodes import held_out_seeds, run_episodes
 from harness.errors import ArgumentParser, HarnessError, run_cli
-from harness.registry import load_model
 from harness.rundir import read_status, write_atomic
 
 
-def evaluate(run_dir: Path, episodes: int | None = None, video: bool = False, device: str = "cpu") -> dict:
+def evaluate(
+    run_dir: Path, episodes: int | None = None, video: bool = False, device: str = "cpu"
+) -> dict[str, Any]:
     """Play the test episodes of a finished run and write ``test.json``."""
     run_dir = Path(run_dir)
     if not (run_dir / "config.yaml").is_file():
@@ -24,11 +27,11 @@ def evaluate(run_dir: Path, episodes: int | None = None, video: bool = False, de
         )
     if read_status(run_dir) != "done" or not (run_dir / "model.zip").is_file():
         raise HarnessError(f"{run_dir} holds no finished run (status {read_status(run_dir)}); train it first")
-    config = load_config_file(run_dir / "config.yaml")
-    episodes = episodes or config["test"]["episodes"]
-    if episodes <= 0:
+    if episodes is not None and episodes <= 0:
         raise HarnessError(f"--episodes must be positive, got {episodes}")
-    model = load_model(config, str(run_dir / "model.zip"), device=device)
+    config, _ = read_run_config(run_dir / "config.yaml")
+    episodes = episodes or config.test_episodes
+    model = load_model(config.method, str(run_dir / "model.zip"), device=device)
     seeds = held_out_seeds(episodes)
     scores = run_episodes(model, config, seeds, run_dir / "videos" if video else None)
     result = {
@@ -39,13 +42,13 @@ def evaluate(run_dir: Path, episodes: int | None = None, video: bool = False, de
         "scores": scores,
         "episodes": episodes,
         "seeds": seeds,
-        "paper_score": config.get("paper_score"),
+        "paper_score": config.paper_score,
     }
     write_atomic(run_dir / "test.json", json.dumps(result, indent=1) + "\n")
     return result
 
 
-def describe(result: dict) -> str:
+def describe(result: dict[str, Any]) -> str:
     """One line: mean ± std over the test episodes, min and max, the paper's score."""
     return (
         f"{result['mean']:.2f} ± {result['std']:.2f} over {result['episodes']} episodes "

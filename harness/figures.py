@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
 
 import matplotlib
 
@@ -12,6 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
+
+from harness.rundata import RunData
 
 LABELS = {
     "loss": "TD loss (MSE)",
@@ -30,7 +31,7 @@ def _band(curves: pd.DataFrame) -> tuple[pd.Series, pd.Series, pd.Series]:
     return mean, mean - half, mean + half
 
 
-def learning_curves(found: dict[str, list[dict[str, Any]]], metric: str, path: Path) -> None:
+def learning_curves(found: dict[str, list[RunData]], metric: str, path: Path) -> None:
     """One panel per experiment: ``metric`` per training episode, mean line and CI band over seeds."""
     names = list(found)
     columns = min(4, len(names))
@@ -38,7 +39,7 @@ def learning_curves(found: dict[str, list[dict[str, Any]]], metric: str, path: P
     figure, axes = plt.subplots(rows, columns, figsize=(4 * columns, 3 * rows), squeeze=False)
     for axis, name in zip(axes.flat, names, strict=False):
         curves = pd.concat(
-            {run["seed"]: run["episodes"].set_index("episode")[metric] for run in found[name]}, axis=1
+            {run.seed: run.episodes.set_index("episode")[metric] for run in found[name]}, axis=1
         )
         if curves.notna().sum().sum() == 0:
             axis.text(0.5, 0.5, f"{metric}: not used", ha="center", va="center", transform=axis.transAxes)
@@ -57,12 +58,12 @@ def learning_curves(found: dict[str, list[dict[str, Any]]], metric: str, path: P
     plt.close(figure)
 
 
-def performance_profile(found: dict[str, list[dict[str, Any]]], path: Path) -> None:
+def performance_profile(found: dict[str, list[RunData]], path: Path) -> None:
     """Fraction of test episodes (all seeds pooled) scoring above tau, for tau in 0..500, per experiment."""
     taus = np.linspace(0, 500, 101)
     figure, axis = plt.subplots(figsize=(7, 4.5))
     for name, runs in found.items():
-        scores = np.concatenate([run["test"]["scores"] for run in runs])
+        scores = np.concatenate([run.test["scores"] for run in runs])
         axis.plot(taus, (scores[:, None] >= taus[None, :]).mean(axis=0), label=f"{name} ({len(runs)})")
     axis.set_xlabel("test score tau")
     axis.set_ylabel("fraction of test episodes with score >= tau")

@@ -7,6 +7,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.classic_control.cartpole import CartPoleEnv
 
 CROP_TOP = 160  # rows above the cart's track carry no information (SPEC.md step 2)
 
@@ -35,12 +36,14 @@ class PixelObservation(gym.ObservationWrapper):
         if env.render_mode != "rgb_array":
             raise ValueError(f"PixelObservation needs render_mode='rgb_array', got {env.render_mode!r}")
         self.downsample, self.crop_top = int(downsample), int(crop_top)
-        height = env.unwrapped.screen_height  # type: ignore[attr-defined]
-        width = env.unwrapped.screen_width  # type: ignore[attr-defined]
+        cartpole = env.unwrapped
+        assert isinstance(cartpole, CartPoleEnv), "the frame geometry is CartPole's"
+        height, width = cartpole.screen_height, cartpole.screen_width
         shape = (1, len(range(crop_top, height, downsample)), len(range(0, width, downsample)))
         self.observation_space = spaces.Box(0, 1, shape, np.uint8)
 
-    def observation(self, observation: Any) -> np.ndarray:
+    def observation(self, observation: Any) -> np.ndarray[Any, Any]:
         frame = self.env.render()
+        assert isinstance(frame, np.ndarray), "render_mode rgb_array gives one frame"
         step = self.downsample
         return binarise(frame[self.crop_top :: step, ::step])[np.newaxis]

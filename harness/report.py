@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 from pathlib import Path
@@ -12,9 +11,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
-from harness.config import load_config_file
 from harness.errors import ArgumentParser, HarnessError, run_cli
-from harness.rundir import RUNS_DIR, read_status, write_atomic
+from harness.rundata import RunData, finished_runs
+from harness.rundir import RUNS_DIR, write_atomic
 
 RESULTS_DIR = Path("results")
 CURVES = ("loss", "score", "q_value", "reward", "accuracy")  # the paper's figures 2-11
@@ -37,28 +36,7 @@ SUMMARY_COLUMNS = (
 )
 
 
-def collect(runs_dir: Path) -> dict[str, list[dict[str, Any]]]:
-    """Finished, tested runs by experiment: {name: [{seed, config, test, episodes, run_dir}, ...]}."""
-    found: dict[str, list[dict[str, Any]]] = {}
-    for run_dir in sorted(runs_dir.glob("*/seed-*")):
-        if read_status(run_dir) != "done" or not (run_dir / "test.json").is_file():
-            continue
-        config = load_config_file(run_dir / "config.yaml")
-        found.setdefault(run_dir.parent.name, []).append(
-            {
-                "seed": int(run_dir.name.removeprefix("seed-")),
-                "config": config,
-                "test": json.loads((run_dir / "test.json").read_text()),
-                "episodes": pd.read_csv(run_dir / "episodes.csv"),
-                "run_dir": run_dir,
-            }
-        )
-    for runs in found.values():
-        runs.sort(key=lambda run: run["seed"])
-    return found
-
-
-def mean_ci(scores: np.ndarray, confidence: float = 0.95) -> tuple[float, float]:
+def mean_ci(scores: np.ndarray[Any, Any], confidence: float = 0.95) -> tuple[float, float]:
     """Percentile bootstrap CI of the mean over seeds (scipy; with one task, the stratified bootstrap)."""
     if len(scores) < 2:
         return float("nan"), float("nan")
@@ -75,7 +53,7 @@ def mean_ci(scores: np.ndarray, confidence: float = 0.95) -> tuple[float, float]
     return float(result.confidence_interval.low), float(result.confidence_interval.high)
 
 
-def iqm(scores: np.ndarray) -> float:
+def iqm(scores: np.ndarray[Any, Any]) -> float:
     """Interquartile mean: the mean of the middle 50% (scipy's 25% trimmed mean)."""
     return float(stats.trim_mean(scores, 0.25))
 
@@ -89,14 +67,15 @@ def first_500(episodes: pd.DataFrame) -> tuple[int, int, float] | None:
     return int(first["episode"]), int(first["timesteps"]), float(first["wall_s"])
 
 
-def summarise(name: str, runs: list[dict[str, Any]]) -> dict[str, Any]:
-    scores = np.array([run["test"]["mean"] for run in runs], dtype=float)
+def summarise(name: str, runs: list[RunData]) -> dict[str, Any]:
+    """One summary row: test means over seeds with their CI and IQM, time to the first 500."""
+    scores = np.array([run.test["mean"] for run in runs], dtype=float)
     low, high = mean_ci(scores)
-    reached = [hit for run in runs if (hit := first_500(run["episodes"]))]
+    reached = [hit for run in runs if (hit := first_500(run.episodes))]
     return {
         "experiment": name,
-        "method": runs[0]["config"]["method"],
-        "paper_score": runs[0]["config"].get("paper_score"),
+        "method": runs[0].method,
+        "paper_score": runs[0].paper_score,
         "seeds": len(runs),
         "mean": float(scores.mean()),
         "ci_low": low,
@@ -108,7 +87,7 @@ def summarise(name: str, runs: list[dict[str, Any]]) -> dict[str, Any]:
         "timesteps_to_500": float(np.mean([hit[1] for hit in reached])) if reached else None,
         "wall_s_to_500": float(np.mean([hit[2] for hit in reached])) if reached else None,
         "reached_500": len(reached),
-        "wall_s": float(np.mean([run["episodes"]["wall_s"].iloc[-1] for run in runs])),
+        "wall_s": float(np.mean([run.episodes["wall_s"].iloc[-1] for run in runs])),
     }
 
 
@@ -118,7 +97,7 @@ def _fmt(value: Any, digits: int = 1) -> str:
     return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
 
 
-def results_markdown(summary: pd.DataFrame, found: dict[str, list[dict[str, Any]]], results_dir: Path) -> str:
+def results_markdown(summary: pd.DataFrame, found: dict[str, list[RunData]], results_dir: Path) -> str:
     lines = [
         "# Results",
         "",
@@ -131,12 +110,9 @@ def results_markdown(summary: pd.DataFrame, found: dict[str, list[dict[str, Any]
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for row in summary.to_dict("records"):
-        videos = sorted((found[row["experiment"]][0]["run_dir"] / "videos").glob("*.mp4"))
-        video = (
-            f"[seed {found[row['experiment']][0]['seed']}]({os.path.relpath(videos[0], results_dir)})"
-            if videos
-            else "-"
-        )
+        first = found[row["experiment"]][0]
+        videos = sorted((first.run_dir / "videos").glob("*.mp4"))
+        video = f"[seed {first.seed}]({os.path.relpath(videos[0], results_dir)})" if videos else "-"
         lines.append(
             f"| {row['experiment']} | {_fmt(row['paper_score'], 2)} | {row['mean']:.1f} "
             f"| [{_fmt(row['ci_low'])}, {_fmt(row['ci_high'])}] | {row['iqm']:.1f} "
@@ -161,7 +137,7 @@ def report(runs_dir: Path = RUNS_DIR, results_dir: Path = RESULTS_DIR) -> pd.Dat
     runs_dir, results_dir = Path(runs_dir), Path(results_dir)
     if not runs_dir.is_dir():
         raise HarnessError(f"{runs_dir} does not exist; train something first (make reproduce)")
-    found = collect(runs_dir)
+    found = finished_runs(runs_dir)
     if not found:
         raise HarnessError(f"{runs_dir} holds no finished, tested runs; run make reproduce first")
     summary = pd.DataFrame([summarise(name, runs) for name, runs in found.items()], columns=SUMMARY_COLUMNS)

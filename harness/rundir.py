@@ -1,4 +1,4 @@
-"""Run folders (``runs/EXPERIMENT/seed-N/``): atomic status, and the never-overwrite guard."""
+"""Run folders (``runs/EXPERIMENT/seed-N/``): atomic status, the finished rule, the never-overwrite guard."""
 
 from __future__ import annotations
 
@@ -33,6 +33,11 @@ def read_status(run_dir: Path) -> str | None:
         return None
     words = path.read_text().split()
     return words[0].rstrip(":") if words else None
+
+
+def is_finished(run_dir: Path) -> bool:
+    """The one "finished run" rule: trained to the end (status done) and tested (test.json)."""
+    return read_status(run_dir) == "done" and (Path(run_dir) / "test.json").is_file()
 
 
 def set_status(run_dir: Path, state: str, reason: str = "") -> None:

@@ -26,10 +26,12 @@ from typing import Any
 import optuna
 import torch as th
 
-from harness.callbacks import PeriodicEval
-from harness.config import load_experiment, parse_yaml, set_key, validate
+from harness.budget import PeriodicEval
+from harness.config import Experiment, find_yaml, load_raw, set_key, validate
 from harness.errors import HarnessError
-from harness.registry import METHODS
+from harness.methods import METHODS
+from harness.schema import is_number
+from harness.yamlio import read_mapping
 
 STUDIES_DIR = Path(__file__).resolve().parent.parent / "studies"
 PARAM_TYPES = ("float", "int", "categorical")
@@ -57,10 +59,7 @@ def _check_param(source: str, name: str, spec: Any) -> None:
         raise HarnessError(f"{where}: needs type, one of {PARAM_TYPES}")
     if spec["type"] in ("float", "int"):
         low, high = spec.get("low"), spec.get("high")
-        if (
-            not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (low, high))
-            or low >= high
-        ):
+        if not (is_number(low) and is_number(high) and low < high):
             raise HarnessError(f"{where}: needs numeric low < high, got low={low!r} high={high!r}")
         if spec.get("log") and low <= 0:
             raise HarnessError(f"{where}: a log scale needs low > 0, got {low!r}")
@@ -80,20 +79,11 @@ def _check_param(source: str, name: str, spec: Any) -> None:
         raise HarnessError(f"{where}: unknown field {sorted(unknown)[0]!r}")
 
 
-def load_study(method: str, path: Path | None = None) -> StudyDef:
-    """Parse and check ``studies/METHOD.yaml``; every error names the file and the key."""
-    if path is None:
-        given = Path(method)
-        path = (
-            given if given.suffix in (".yaml", ".yml") and given.is_file() else STUDIES_DIR / f"{method}.yaml"
-        )
-    if not path.is_file():
-        known = ", ".join(sorted(p.stem for p in STUDIES_DIR.glob("*.yaml")))
-        raise HarnessError(f"unknown METHOD {method!r}: no {path}; known: {known}")
+def load_study(method: str) -> StudyDef:
+    """Parse and check ``studies/METHOD.yaml`` (or a study YAML's path); errors name the file and key."""
+    path = find_yaml(method, STUDIES_DIR, "study")
     source = str(path)
-    data = parse_yaml(path.read_text(), source)
-    if not isinstance(data, dict):
-        raise HarnessError(f"{source}: a study must be a YAML mapping")
+    data = read_mapping(path)
     allowed = {"method", "base", "trial", "space", "pruner"}
     for key in data:
         if key not in allowed:
@@ -165,14 +155,18 @@ def overrides_for(study: StudyDef, params: dict[str, Any]) -> dict[str, Any]:
     return values
 
 
-def build_config(study: StudyDef, params: dict[str, Any]) -> dict[str, Any]:
-    """The base experiment with the trial budget and the sampled params applied, validated."""
-    config = load_experiment(study.base)
-    config.pop("name")
-    config["budget"] = {**study.budget, "episodes": None}
+def trial_raw(study: StudyDef, params: dict[str, Any]) -> dict[str, Any]:
+    """The base experiment's YAML mapping with the trial budget and the sampled params applied."""
+    raw, _ = load_raw(study.base)
+    raw["budget"] = {**study.budget, "episodes": None}
     for path, value in overrides_for(study, params).items():
-        set_key(config, path, value, f"{study.source}: space.{path}")
-    return validate(config, f"{study.source} trial")
+        set_key(raw, path, value, f"{study.source}: space.{path}")
+    return raw
+
+
+def build_config(study: StudyDef, params: dict[str, Any], name: str = "trial") -> Experiment:
+    """The resolved experiment of a trial with ``params``."""
+    return validate(trial_raw(study, params), f"{study.source} trial", name)
 
 
 def objective_value(results: list[dict[str, float]], n_evals: int) -> float:
@@ -213,8 +207,7 @@ def run_trial(study: StudyDef, trial: optuna.Trial, trials_dir: Path, seeds: lis
     """Train the trial's config on each seed with periodic evaluations; prune on the first seed."""
     from harness.train import train
 
-    config = build_config(study, suggest(trial, study.space))
-    config["name"] = f"{study.method}-trial-{trial.number}"
+    config = build_config(study, suggest(trial, study.space), f"{study.method}-trial-{trial.number}")
     values = []
     for index, seed in enumerate(seeds):
         guard = TrialGuard(trial, report=index == 0)

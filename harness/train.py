@@ -6,43 +6,26 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
-import gymnasium as gym
 import torch as th
-from stable_baselines3.common.callbacks import BaseCallback, CallbackList, StopTrainingOnMaxEpisodes
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 
-from custom_policies.fast import keep_freed_memory
-from harness.callbacks import EpisodeLogger, EpisodeProgressBar, EpochLogger, StopOnEvalScore, StopOnScore
-from harness.config import dump_config, load_experiment
-from harness.envs import is_pixel, make_vec_env
+from custom_policies.memory import keep_freed_memory
+from harness.budget import EpisodeProgressBar, budget_callbacks
+from harness.build import build_model
+from harness.callbacks import EpisodeLogger, EpochLogger, VecEpisodeStates
+from harness.config import Experiment, dump_run_config, load_experiment
+from harness.envs import make_vec_env
 from harness.episodes import MAX_TRAIN_SEED
 from harness.errors import ArgumentParser, HarnessError, run_cli
-from harness.registry import build_model
+from harness.methods import get_method
 from harness.rundir import default_run_dir, prepare_run_dir, set_status, write_atomic
 
 
-def _budget(config: dict[str, Any]) -> tuple[int, list[BaseCallback]]:
-    """Total timesteps for SB3's learn() and the callbacks that end training earlier."""
-    budget = config["budget"]
-    callbacks: list[BaseCallback] = []
-    if budget.get("episodes"):
-        max_steps = gym.spec(config["env"]["id"]).max_episode_steps or 10_000
-        total = budget["episodes"] * max_steps * config["env"]["n_envs"]  # an upper bound; episodes stop it
-        callbacks.append(StopTrainingOnMaxEpisodes(budget["episodes"]))
-    else:
-        total = budget["timesteps"]
-    if budget.get("stop_score"):
-        callbacks.append(StopOnScore(budget["stop_score"]))
-    if stop := budget.get("eval_stop"):
-        callbacks.append(StopOnEvalScore(config, int(stop["every"]), int(stop["episodes"]), stop["score"]))
-    return total, callbacks
-
-
 def train(
-    config: dict[str, Any],
+    config: Experiment,
     seed: int,
     run_dir: Path,
     *,
@@ -58,19 +41,19 @@ def train(
         )
     run_dir = Path(run_dir)
     prepare_run_dir(run_dir, force=force)
-    write_atomic(run_dir / "config.yaml", dump_config({**config, "seed": seed}))
+    write_atomic(run_dir / "config.yaml", dump_run_config(config, seed))
     set_status(run_dir, "running")
-    if is_pixel(config):
+    if config.pixels:
         keep_freed_memory()  # frame batches: reuse freed heap blocks instead of page-faulting fresh mmaps
     try:
-        env = make_vec_env(config, seed)
+        env = VecEpisodeStates(make_vec_env(config, seed))
         model = build_model(config, env, seed, device=device)
         model.set_logger(configure(str(run_dir), ["tensorboard"]))
-        total, stops = _budget(config)
-        hooks = [*stops, *callbacks, EpisodeLogger(run_dir)]
+        total, stops = budget_callbacks(config)
+        hooks = [*stops, *callbacks, EpisodeLogger(run_dir, get_method(config.method), env)]
         if isinstance(model, OnPolicyAlgorithm):
             hooks.append(EpochLogger(run_dir))
-        episodes = config["budget"].get("episodes")
+        episodes = config.budget.episodes
         if progress_bar and episodes:
             hooks.append(EpisodeProgressBar(episodes))
         model.learn(total, callback=CallbackList(hooks), progress_bar=progress_bar and not episodes)
@@ -111,11 +94,11 @@ def main(argv: list[str] | None = None) -> int:
     config = load_experiment(args.experiment, args.overrides)
     if args.threads:
         th.set_num_threads(args.threads)
-    run_dir = args.run_dir or default_run_dir(config["name"], args.seed)
+    run_dir = args.run_dir or default_run_dir(config.name, args.seed)
     start = time.perf_counter()
     train(config, args.seed, run_dir, force=args.force, progress_bar=not args.no_progress, device=args.device)
     wall = time.perf_counter() - start
-    print(f"{config['name']} seed {args.seed}: trained in {wall:.1f} s -> {run_dir}")
+    print(f"{config.name} seed {args.seed}: trained in {wall:.1f} s -> {run_dir}")
     if not args.no_test:
         from harness.evaluate import describe, evaluate
 

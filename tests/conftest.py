@@ -10,9 +10,9 @@ import pytest
 import torch as th
 from stable_baselines3.common.logger import Logger
 
+from harness.build import build_model
 from harness.config import load_experiment
 from harness.envs import make_vec_env
-from harness.registry import build_model
 
 th.set_num_threads(1)  # small networks: one thread is fastest and leaves the other core to subprocesses
 

@@ -10,6 +10,7 @@ import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 
 from custom_policies import DuelingQNetwork, PaperDQN
+from custom_policies.dqn import keras_accuracy
 from tests.conftest import build
 
 
@@ -56,9 +57,12 @@ def perturb_target(model: PaperDQN) -> None:
             param.add_(th.randn_like(param) * 0.5)
 
 
-@pytest.mark.parametrize("mode", ["online", "target", "double"])
-def test_logged_loss_and_accuracy_equal_hand_computation(small_dqn, mode):
-    model = small_dqn("ddqn-initial", f"algo.target_mode={mode}")
+@pytest.mark.parametrize(
+    ("method", "mode"), [("dqn", "online"), ("dqn-target", "target"), ("ddqn", "double")]
+)
+def test_logged_loss_and_accuracy_equal_hand_computation(small_dqn, method, mode):
+    model = small_dqn("ddqn-initial", f"method={method}")
+    assert model.target_mode == mode  # the method decides the target mode
     fill_buffer(model)
     perturb_target(model)
     expected_loss, expected_accuracy = loss_and_accuracy_by_hand(model, seed=7, mode=mode)
@@ -67,7 +71,18 @@ def test_logged_loss_and_accuracy_equal_hand_computation(small_dqn, mode):
     logged = model.logger.name_to_value
     assert logged["train/loss"] == pytest.approx(expected_loss, rel=1e-5)
     assert logged["train/accuracy"] == pytest.approx(expected_accuracy)
-    assert 0.0 <= expected_accuracy <= 1.0
+    assert model.drain_step_metrics() == pytest.approx({"loss": expected_loss, "accuracy": expected_accuracy})
+    assert model.drain_step_metrics() == {}  # drained: the next episode starts afresh
+
+
+def test_keras_accuracy_on_a_hand_made_batch():
+    """Row 0: target vector [5, 2] -> argmax 0, prediction [1, 2] -> 1: miss. Row 1: [3, -1] vs [3, 0]:
+    both 0: hit. Row 2: action 1's target 0.5 < 4 leaves argmax 0 as predicted: hit. Row 3: the
+    target lifts action 1 above action 0: miss. So 2 of 4."""
+    q_values = th.tensor([[1.0, 2.0], [3.0, 0.0], [4.0, 1.0], [2.0, 1.0]])
+    actions = th.tensor([[0], [1], [1], [1]])
+    targets = th.tensor([[5.0], [-1.0], [0.5], [9.0]])
+    assert float(keras_accuracy(q_values, actions, targets)) == 0.5
 
 
 def test_double_differs_from_vanilla_where_networks_disagree(small_dqn):

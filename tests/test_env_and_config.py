@@ -96,13 +96,13 @@ def test_every_experiment_loads():
     assert paper | {"cnn-dqn-stack", "cnn-ppo"} <= set(names)
     for name in names:
         config = load_experiment(name)
-        assert config["name"] == name and config["description"]
+        assert config.name == name and config.description
 
 
 def test_override_reaches_the_same_keys():
     config = load_experiment("ddqn-v2", ["algo.learning_rate=1e-3", "algo.gamma=0.9", "policy.net_arch=[8]"])
-    assert config["algo"]["learning_rate"] == 1e-3 and config["algo"]["gamma"] == 0.9
-    assert config["policy"]["net_arch"] == [8]
+    assert config.algo["learning_rate"] == 1e-3 and config.algo["gamma"] == 0.9
+    assert config.policy["net_arch"] == [8]
 
 
 @pytest.mark.parametrize(
@@ -112,14 +112,14 @@ def test_override_reaches_the_same_keys():
         ("algo.learning_rate=-0.1", "algo.learning_rate must be a positive number"),
         ("env.observation=sound", "env.observation must be one of"),
         ("budget.episodes=0", "budget.episodes must be"),
-        ("policy.dueling=true", None),  # allowed for the DQN family
+        ("policy.dueling=true", "policy.dueling is decided by method ddqn .*use method: dueling-ddqn"),
+        ("algo.target_mode=online", "algo.target_mode is decided by method ddqn .*use method: dqn"),
         ("nonsense", "expected section.key=value"),
+        ("env.id=Pong-v5", "env.id must be CartPole-v1"),
+        ("algo.learning_rate=.inf", "algo.learning_rate must be a positive number"),
     ],
 )
 def test_override_validation(override, message):
-    if message is None:
-        assert load_experiment("ddqn-initial", [override])["policy"]["dueling"] is True
-        return
     with pytest.raises(HarnessError, match=message):
         load_experiment("ddqn-initial", [override])
 

@@ -10,7 +10,8 @@ import pytest
 import torch as th
 import torch.nn.functional as F
 
-from custom_policies.fast import ChunkedRMSprop, resolve_precision
+from custom_policies.optimizers import ChunkedRMSprop
+from custom_policies.precision import resolve_precision
 from harness.config import load_experiment
 from harness.envs import make_env, make_vec_env
 from harness.errors import HarnessError

@@ -10,10 +10,10 @@ import torch as th
 from gymnasium import spaces
 
 from custom_policies import PaperPPO, RewardToGoRolloutBuffer
+from harness.build import load_model
 from harness.callbacks import EPISODE_COLUMNS, EPOCH_COLUMNS
 from harness.config import load_experiment
 from harness.evaluate import evaluate
-from harness.registry import load_model
 from harness.train import train
 from tests.conftest import build
 
@@ -114,7 +114,7 @@ def test_critic_optimizer_survives_save_and_load(tmp_path):
     model = build("ppo", "algo.n_steps=200")
     model.learn(200)
     model.save(tmp_path / "model.zip")
-    loaded = load_model({"method": "ppo"}, str(tmp_path / "model.zip"))
+    loaded = load_model("ppo", str(tmp_path / "model.zip"))
     assert isinstance(loaded, PaperPPO)
     saved, restored = model.critic_optimizer.state_dict(), loaded.critic_optimizer.state_dict()
     assert saved["param_groups"][0]["lr"] == restored["param_groups"][0]["lr"] == 1e-3
@@ -151,7 +151,7 @@ def test_comparison_rows_train_through_the_same_commands(tmp_path, experiment, s
         episodes = list(csv.DictReader(handle))
     assert episodes and list(episodes[0]) == list(EPISODE_COLUMNS)
     assert all(e["score"] and e["reward"] and e["q_value"] for e in episodes)
-    if config["method"] in ("sb3-ppo", "trpo"):
+    if config.method in ("sb3-ppo", "trpo"):
         with open(run_dir / "epochs.csv", newline="") as handle:
             epochs = list(csv.DictReader(handle))
         assert epochs and all(e["value_loss"] for e in epochs)

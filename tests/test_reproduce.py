@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import os
 import signal
 import subprocess
@@ -12,9 +13,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from scipy import stats
 
+from harness.config import list_experiments, load_experiment
 from harness.report import iqm, mean_ci
+from harness.reproduce import ReproduceSettings, estimate_s, matrix, quick_overrides
 from harness.rundir import read_status
 
 COMMAND = ["--quick", "--only", "dqn-initial", "ppo", "--seeds", "2", "--jobs", "1"]
@@ -142,21 +144,68 @@ def test_unknown_experiment_is_one_line_and_exit_2(tmp_path):
     assert not (tmp_path / "runs").exists()
 
 
-def test_ci_and_iqm_match_scipy():
-    scores = np.array([120.0, 480.0, 500.0, 210.0, 333.0])
-    expected = stats.bootstrap(
-        (scores,),
-        np.mean,
-        confidence_level=0.95,
-        n_resamples=10_000,
-        method="percentile",
-        rng=np.random.default_rng(0),
-    ).confidence_interval
-    assert mean_ci(scores) == pytest.approx((expected.low, expected.high))
-    assert expected.low < scores.mean() < expected.high
-    assert iqm(scores) == pytest.approx(np.mean([210.0, 333.0, 480.0]))  # middle 50% of 5: trim 1 each side
+def test_ci_is_the_exact_bootstrap_percentile_interval_and_iqm_the_middle_half():
+    """Five seeds have 5**5 equally likely resamples; their means' 2.5% and 97.5% quantiles are the
+    exact percentile interval, which 10,000 random resamples must hit within one grid step (20)."""
+    scores = np.array([100.0, 200.0, 300.0, 400.0, 500.0])
+    resampled = np.array([np.mean(draw) for draw in itertools.product(scores, repeat=5)])
+    exact = np.quantile(resampled, [0.025, 0.975])
+    assert tuple(exact) == (180.0, 420.0)
+    low, high = mean_ci(scores)
+    assert abs(low - 180.0) <= 20 and abs(high - 420.0) <= 20
+    assert iqm(np.array([120.0, 480.0, 500.0, 210.0, 333.0])) == pytest.approx(341.0)  # (210+333+480)/3
+    assert iqm(np.array([0.0, 10.0, 20.0, 30.0])) == pytest.approx(15.0)  # the middle two
     assert mean_ci(np.array([500.0, 500.0, 500.0])) == (500.0, 500.0)
     assert all(np.isnan(mean_ci(np.array([42.0]))))
+
+
+def test_matrix_is_the_grouped_experiments_times_their_seeds(tmp_path):
+    settings = ReproduceSettings(seeds=3, pixel_seeds=2, runs_dir=tmp_path)
+    jobs = matrix(settings)
+    groups = {name: load_experiment(name) for name in list_experiments()}
+    state = [n for n, c in groups.items() if c.group in ("paper", "comparison", "tuned") and not c.pixels]
+    pixel = [n for n, c in groups.items() if c.group in ("paper", "comparison", "tuned") and c.pixels]
+    assert sorted(pixel) == ["cnn-dqn", "cnn-dqn-stack", "cnn-ppo"]
+    assert len(state) == 15
+    assert len(jobs) == 15 * 3 + 3 * 2
+    assert [job.key for job in jobs if job.experiment == "ddqn-v2"] == [f"ddqn-v2/seed-{s}" for s in range(3)]
+    assert [job.video for job in jobs if job.experiment == "ddqn-v2"] == [True, False, False]
+    assert {job.run_dir for job in jobs if job.experiment == "ppo"} == {
+        tmp_path / "ppo" / f"seed-{s}" for s in range(3)
+    }
+    assert next(job for job in jobs if job.experiment == "dqn-v2").estimate_s == 90
+    only = matrix(ReproduceSettings(seeds=2, pixel_seeds=0, only=("ppo", "cnn-ppo"), runs_dir=tmp_path))
+    assert [job.key for job in only] == ["ppo/seed-0", "ppo/seed-1"]
+
+
+def test_quick_overrides_cap_budgets_and_learning_starts():
+    assert quick_overrides(load_experiment("dqn-initial")) == (
+        "test.episodes=10",
+        "budget.episodes=25",  # 100 -> 25
+        "algo.learning_starts=200",  # 999 -> 200
+    )
+    assert quick_overrides(load_experiment("ppo")) == ("test.episodes=10", "budget.timesteps=4000")
+    assert quick_overrides(load_experiment("cnn-dqn")) == (
+        "test.episodes=10",
+        "budget.episodes=5",
+        "algo.learning_starts=100",
+    )
+    assert quick_overrides(load_experiment("ppo-tuned", ["budget.timesteps=3000"])) == (
+        "test.episodes=10",
+        "budget.timesteps=3000",  # already under the cap
+    )
+
+
+def test_estimate_is_the_median_of_finished_runs_read_by_column_name(tmp_path):
+    job = matrix(ReproduceSettings(seeds=1, only=("dqn-initial",), runs_dir=tmp_path))[0]
+    assert estimate_s(job, quick=False) == 25  # the YAML's estimate_s: no runs yet
+    for seed, wall in enumerate((10.0, 30.0, 20.0)):
+        run_dir = tmp_path / "dqn-initial" / f"seed-{seed + 1}"
+        run_dir.mkdir(parents=True)
+        (run_dir / "status").write_text("done\n")
+        # wall_s is not the last column here: it must be found by name
+        (run_dir / "episodes.csv").write_text(f"episode,wall_s,score\n1,1.0,20\n2,{wall},30\n")
+    assert estimate_s(job, quick=False) == 20.0 + 5.0  # median training time + the test
 
 
 def test_report_and_reproduce_have_help():

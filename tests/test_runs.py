@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -113,10 +114,27 @@ def test_tensorboard_has_the_paper_tags(tmp_path):
     assert "train/loss" in tags and "rollout/exploration_rate" in tags
 
 
-def test_killed_run_is_restarted_and_finished_run_is_kept(tmp_path):
+def dead_pid() -> int:
+    """The pid of a process that has exited (and been reaped)."""
+    process = subprocess.Popen([sys.executable, "-c", "pass"])
+    process.wait()
+    return process.pid
+
+
+def test_live_run_is_refused_and_killed_run_is_restarted_and_finished_run_is_kept(tmp_path):
     run_dir = tmp_path / "run"
     run_dir.mkdir()
-    (run_dir / "status").write_text("running\npid=999999999 host=somewhere\n")
+    live = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        (run_dir / "status").write_text(f"running\npid={live.pid} host={socket.gethostname()}\n")
+        config = load_experiment("dqn-initial", [*FAST, "budget.episodes=5"])
+        with pytest.raises(HarnessError, match="being trained by another live process"):
+            train(config, 0, run_dir, progress_bar=False)
+    finally:
+        live.kill()
+        live.wait()
+    # The same host, a pid that is gone: the run was killed, so it is restarted.
+    (run_dir / "status").write_text(f"running\npid={dead_pid()} host={socket.gethostname()}\n")
     (run_dir / "episodes.csv").write_text("stale\n")
     (run_dir / "notes.txt").write_text("mine")
     config = load_experiment("dqn-initial", [*FAST, "budget.episodes=5"])

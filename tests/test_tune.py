@@ -17,7 +17,8 @@ from optuna.trial import TrialState
 
 from harness.config import load_experiment
 from harness.errors import HarnessError
-from harness.study import STUDIES_DIR, load_study, run_trial
+from harness.study import STUDIES_DIR, load_study, objective_value, run_trial
+from harness.tune import TuneSettings, run_study
 
 DATA = Path(__file__).parent / "data"
 TINY, NAN = str(DATA / "tiny-study.yaml"), str(DATA / "nan-study.yaml")
@@ -107,9 +108,10 @@ def test_resume_adds_exactly_the_missing_trials(tmp_path):
     assert (out / "history.png").stat().st_size > 5000 and (out / "importance.png").stat().st_size > 5000
     assert list((out / "tensorboard").rglob("events.out.tfevents.*"))
     best = load_experiment(str(out / "best.yaml"))  # a ready experiment for harness.train
-    assert best["provenance"]["study"] == "tiny-study"
-    assert best["provenance"]["trial"] == study.best_trial.number
-    assert best["provenance"]["value"] == pytest.approx(study.best_value, abs=1e-3)
+    assert best.provenance is not None and best.provenance["study"] == "tiny-study"
+    assert best.group == "tuned" and best.algo["target_mode"] == "double"
+    assert best.provenance["trial"] == study.best_trial.number
+    assert best.provenance["value"] == pytest.approx(study.best_value, abs=1e-3)
 
 
 def test_pruning_fires_on_a_clearly_worse_trial(tmp_path):
@@ -227,3 +229,27 @@ def test_two_local_jobs_share_the_journal_file(tmp_path):
     )
     assert 4 <= len(finished) <= 5
     assert len({t.user_attrs["worker"] for t in finished}) == 2
+
+
+def evaluations(*means: float) -> list[dict[str, float]]:
+    return [{"timesteps": 1000.0 * (i + 1), "wall_s": float(i), "mean": m} for i, m in enumerate(means)]
+
+
+def test_objective_value_is_the_mean_over_the_schedule_with_the_last_result_carried():
+    assert objective_value(evaluations(100, 200, 300), 5) == 240.0  # (100 + 200 + 300 + 300 + 300) / 5
+    assert objective_value(evaluations(10, 500), 4) == 377.5  # stopped after 2: (10 + 3 * 500) / 4
+    assert objective_value(evaluations(*[500] * 12), 10) == 500.0  # a final extra evaluation is ignored
+    assert objective_value(evaluations(400, 0, 0, 0), 4) == 100.0  # early luck does not carry a trial
+    assert objective_value([], 10) == 0.0
+
+
+def test_run_study_as_a_library_call(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    outcome = run_study(TuneSettings(TINY, trials=2, progress=False))
+    assert outcome.finished == 2 and outcome.failures == []
+    assert outcome.counts["complete"] + outcome.counts["pruned"] == 2
+    study = journal_study(tmp_path, "tiny-study")
+    assert outcome.best is not None and outcome.best["value"] == pytest.approx(study.best_value)
+    assert (tmp_path / "runs" / "studies" / "tiny-study" / "best.yaml").is_file()
+    with pytest.raises(HarnessError, match="--trials, --jobs and --seeds-per-trial"):
+        TuneSettings(TINY, trials=0)

@@ -15,9 +15,8 @@ def main(argv: list[str] | None = None) -> int:
     width = max(map(len, names))
     for name in names:
         config = load_experiment(name)
-        paper = config.get("paper_score")
-        paper_text = f"  [paper: {paper}]" if paper is not None else ""
-        print(f"{name:<{width}}  {config['method']:<12}  {config['description']}{paper_text}")
+        paper = f"  [paper: {config.paper_score}]" if config.paper_score is not None else ""
+        print(f"{name:<{width}}  {config.group:<10}  {config.method:<12}  {config.description}{paper}")
     return 0
 
 

@@ -8,8 +8,10 @@
 # - 4 envs, one gradient step per 4 transitions, SB3's linear epsilon schedule, 100,000 steps.
 # Reward shaping is the DQN family's (-100 on termination), as for state observations.
 description: Double DQN, NatureCNN on 4 stacked 60x150 binarised frames, 4 envs, 1e5 steps
-method: ddqn
+method: ddqn                # Double DQN: Y = r + gamma * Q'(s', argmax_a Q(s', a)) (target_mode double)
 paper_score: null
+group: comparison
+estimate_s: 2100          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: -100

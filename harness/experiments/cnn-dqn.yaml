@@ -1,8 +1,10 @@
 # The paper's CNN DQN (SPEC.md: row cnn-dqn, "Pixel observations", and the DQN family's shared
 # settings): one binarised 120 x 300 frame per observation, no target network, MSE, RMSprop.
 description: CNN DQN on single 120x300 binarised frames, the paper's 134M-parameter CNN, 100 episodes
-method: dqn
+method: dqn                 # no target network: Y = r + gamma * max_a Q(s', a) (target_mode online)
 paper_score: 9.31
+group: paper
+estimate_s: 2500          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: -100       # on the terminating step only; truncation at 500 keeps +1 and bootstraps
@@ -17,7 +19,6 @@ policy:
   optimizer: rmsprop
   optimizer_kwargs: {alpha: 0.95, eps: 0.01}   # torch's alpha is Keras's rho; momentum 0
 algo:
-  target_mode: online         # Y = r + gamma * max_a Q(s', a) with the online network
   learning_rate: 2.5e-4
   gamma: 0.95
   buffer_size: 2000           # FIFO replay memory

@@ -1,7 +1,9 @@
 # The paper's Double DQN with its "initial" settings (SPEC.md: shared settings, row ddqn-initial).
 description: Double DQN, hard target update per episode, 4-512-256-64-2, RMSprop, 100 episodes
-method: ddqn
+method: ddqn                # Double DQN: Y = r + gamma * Q'(s', argmax_a Q(s', a)) (target_mode double)
 paper_score: 102.6
+group: paper
+estimate_s: 30          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: -100
@@ -12,7 +14,6 @@ policy:
   optimizer: rmsprop
   optimizer_kwargs: {alpha: 0.95, eps: 0.01}
 algo:
-  target_mode: double         # Y = r + gamma * Q'(s', argmax_a Q(s', a))
   target_update_interval: episode
   tau: 1.0                    # theta' <- (1 - tau) theta' + tau theta: a hard update
   learning_rate: 2.5e-4

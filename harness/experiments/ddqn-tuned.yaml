@@ -1,8 +1,10 @@
 # Best trial of the Optuna study in studies/ddqn.yaml (python -m harness.tune ddqn --trials 20 --jobs 2),
 # copied from runs/studies/ddqn/best.yaml. It stops once 10 greedy evaluation episodes score 500.
 description: 'ddqn tuned: study ddqn, trial 17'
-method: ddqn
+method: ddqn                # Double DQN: Y = r + gamma * Q'(s', argmax_a Q(s', a)) (target_mode double)
 paper_score: null
+group: tuned
+estimate_s: 70          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: -100
@@ -21,7 +23,6 @@ policy:
     eps: 1.0e-07
     amsgrad: true
 algo:
-  target_mode: double
   target_update_interval: 250
   tau: 0.9
   learning_rate: 0.0023316458700164016

@@ -1,7 +1,9 @@
 # The paper's best Double DQN (SPEC.md: row ddqn-v2): Adam without AMSGrad, hard target update.
 description: Double DQN, 4-512-256-64-2, Adam lr 1e-3, hard target update per episode, 100 episodes
-method: ddqn
+method: ddqn                # Double DQN: Y = r + gamma * Q'(s', argmax_a Q(s', a)) (target_mode double)
 paper_score: 500.0
+group: paper
+estimate_s: 35          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: -100
@@ -13,7 +15,6 @@ policy:
   # SPEC gives lr 1e-3, beta1 0.9, beta2 0.999, no AMSGrad; eps is Keras's default 1e-7 (torch's is 1e-8).
   optimizer_kwargs: {betas: [0.9, 0.999], eps: 1.0e-7, amsgrad: false}
 algo:
-  target_mode: double
   target_update_interval: episode
   tau: 1.0
   learning_rate: 1.0e-3

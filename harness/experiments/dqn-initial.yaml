@@ -1,7 +1,9 @@
 # The paper's DQN with its "initial" settings (SPEC.md: DQN family shared settings, row dqn-initial).
 description: DQN, no target network, 4-512-256-64-2, RMSprop, 100 episodes
-method: dqn
+method: dqn                 # no target network: Y = r + gamma * max_a Q(s', a) (target_mode online)
 paper_score: 113.54
+group: paper
+estimate_s: 25          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: -100       # on the terminating step only; truncation at 500 keeps +1 and bootstraps
@@ -12,7 +14,6 @@ policy:
   optimizer: rmsprop
   optimizer_kwargs: {alpha: 0.95, eps: 0.01}   # torch's alpha is Keras's rho; momentum 0
 algo:
-  target_mode: online         # Y = r + gamma * max_a Q(s', a) with the online network
   learning_rate: 2.5e-4
   gamma: 0.95
   buffer_size: 2000           # FIFO replay memory

@@ -1,8 +1,10 @@
 # Best trial of the Optuna study in studies/dqn.yaml (python -m harness.tune dqn --trials 16 --jobs 2),
 # copied from runs/studies/dqn/best.yaml. It stops once 10 greedy evaluation episodes score 500.
 description: 'dqn tuned: study dqn, trial 16'
-method: dqn
+method: dqn                 # no target network: Y = r + gamma * max_a Q(s', a) (target_mode online)
 paper_score: null
+group: tuned
+estimate_s: 30          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: -100
@@ -19,7 +21,6 @@ policy:
   optimizer_kwargs:
     eps: 1.0e-07
 algo:
-  target_mode: online
   learning_rate: 0.0006292613124447902
   gamma: 0.9480697292900649
   buffer_size: 2000

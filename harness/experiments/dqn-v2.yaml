@@ -1,7 +1,9 @@
 # The paper's second DQN architecture (SPEC.md: row dqn-v2).
 description: DQN, no target network, 4-512-256-128-64-32-2, Adam lr 2.5e-4 eps 0.01, 1000 episodes
-method: dqn
+method: dqn                 # no target network: Y = r + gamma * max_a Q(s', a) (target_mode online)
 paper_score: 137.41
+group: paper
+estimate_s: 90          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: -100
@@ -12,7 +14,6 @@ policy:
   optimizer: adam
   optimizer_kwargs: {eps: 0.01}   # betas 0.9, 0.999 (Keras and torch defaults)
 algo:
-  target_mode: online
   learning_rate: 2.5e-4
   gamma: 0.95
   buffer_size: 2000

@@ -3,6 +3,8 @@
 description: rl-zoo3's tuned SB3 DQN (5e4 steps, [256, 256], train_freq 256, 128 gradient steps)
 method: sb3-dqn
 paper_score: null
+group: comparison
+estimate_s: 80          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: null

@@ -1,7 +1,9 @@
 # The paper's Dueling Double DQN, "initial" settings (SPEC.md: shared settings, row dueling-initial).
 description: Dueling Double DQN (V and A heads), hard target update per episode, RMSprop, 100 episodes
-method: dueling-ddqn
+method: dueling-ddqn        # Double DQN targets, Q = V + A - mean(A) (target_mode double, dueling)
 paper_score: 120.45
+group: paper
+estimate_s: 35          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: -100
@@ -9,11 +11,9 @@ policy:
   net_arch: [512, 256, 64]
   activation: relu
   init: he_uniform
-  dueling: true               # last layer split into V (1) and A (2): Q = V + A - mean(A)
   optimizer: rmsprop
   optimizer_kwargs: {alpha: 0.95, eps: 0.01}
 algo:
-  target_mode: double         # Y = r + gamma * Q'(s', argmax_a Q(s', a))
   target_update_interval: episode
   tau: 1.0                    # theta' <- (1 - tau) theta' + tau theta: a hard update
   learning_rate: 2.5e-4

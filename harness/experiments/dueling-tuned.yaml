@@ -1,8 +1,10 @@
 # Best trial of the Optuna study in studies/dueling-ddqn.yaml (python -m harness.tune dueling-ddqn --trials 16
 # --jobs 2), copied from runs/studies/dueling-ddqn/best.yaml. It stops once 10 greedy evaluation episodes score 500.
 description: 'dueling-ddqn tuned: study dueling-ddqn, trial 15'
-method: dueling-ddqn
+method: dueling-ddqn        # Double DQN targets, Q = V + A - mean(A) (target_mode double, dueling)
 paper_score: null
+group: tuned
+estimate_s: 50          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: -100
@@ -15,13 +17,11 @@ policy:
   - 256
   activation: relu
   init: he_uniform
-  dueling: true
   optimizer: rmsprop
   optimizer_kwargs:
     alpha: 0.95
     eps: 0.01
 algo:
-  target_mode: double
   target_update_interval: episode
   tau: 0.99
   learning_rate: 0.0003455389119038044

@@ -10,6 +10,8 @@
 description: SB3 PPO with the paper's settings mapped (one optimizer, joint KL stop, TD(lambda) targets)
 method: sb3-ppo
 paper_score: null
+group: comparison
+estimate_s: 45          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: 0

@@ -3,6 +3,8 @@
 description: 'ppo tuned: study ppo, trial 1'
 method: ppo
 paper_score: null
+group: tuned
+estimate_s: 20          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: 0

@@ -2,6 +2,8 @@
 description: PPO, separate 64-64 tanh actor and critic, two Adams, 80/80 full-batch iterations, 100 x 400 steps
 method: ppo
 paper_score: 500.0
+group: paper
+estimate_s: 40          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: 0          # 0 on the terminating step; truncation at 500 keeps +1 and bootstraps

@@ -3,6 +3,8 @@
 description: rl-zoo3's tuned sb3-contrib QR-DQN (5e4 steps, [256, 256], 10 quantiles)
 method: qrdqn
 paper_score: null
+group: comparison
+estimate_s: 90          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: null

@@ -1,4 +1,4 @@
-"""Policies: the paper's weight init, the dueling Q-network, and an actor-critic with Keras init."""
+"""The DQN family's policies: an autocast features extractor, the dueling head, Keras init."""
 
 from __future__ import annotations
 
@@ -6,13 +6,12 @@ from typing import Any
 
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.policies import ActorCriticPolicy
-from stable_baselines3.common.torch_layers import create_mlp
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, create_mlp
 from stable_baselines3.common.type_aliases import PyTorchObs
 from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
 from torch import nn
 
-from custom_policies.init import init_weights
+from custom_policies.initializers import init_weights
 
 
 class PaperQNetwork(QNetwork):
@@ -31,7 +30,7 @@ class PaperQNetwork(QNetwork):
     def forward(self, obs: PyTorchObs) -> th.Tensor:
         return self.head(self.extract_features(obs, self.features_extractor))
 
-    def extract_features(self, obs: PyTorchObs, features_extractor: nn.Module) -> th.Tensor:
+    def extract_features(self, obs: PyTorchObs, features_extractor: BaseFeaturesExtractor) -> th.Tensor:
         if self.features_dtype is None:
             return super().extract_features(obs, features_extractor)
         with th.autocast(self.device.type, dtype=self.features_dtype):
@@ -61,7 +60,7 @@ class PaperQPolicy(DQNPolicy):
 
     def __init__(
         self,
-        observation_space: spaces.Space,
+        observation_space: spaces.Space[Any],
         action_space: spaces.Discrete,
         *args: Any,
         dueling: bool = False,
@@ -88,35 +87,3 @@ class PaperQPolicy(DQNPolicy):
             "init": self.init,
             "features_dtype": self.features_dtype,
         }
-
-
-class PaperActorCriticPolicy(ActorCriticPolicy):
-    """SB3's actor-critic policy with a named weight init (the paper's Keras PPO used glorot_uniform)."""
-
-    def __init__(self, *args: Any, init: str = "sb3", **kwargs: Any) -> None:
-        self.init = init
-        if init != "sb3":
-            kwargs["ortho_init"] = False
-        super().__init__(*args, **kwargs)
-        for module in (self.mlp_extractor, self.action_net, self.value_net):
-            init_weights(module, init)
-
-    def actor_parameters(self) -> list[nn.Parameter]:
-        """Parameters of the policy branch: features extractor, policy MLP and logits layer."""
-        return [
-            *self.pi_features_extractor.parameters(),
-            *self.mlp_extractor.policy_net.parameters(),
-            *self.action_net.parameters(),
-        ]
-
-    def critic_parameters(self) -> list[nn.Parameter]:
-        """Parameters of the value branch: its MLP and the value layer."""
-        shared = {id(p) for p in self.pi_features_extractor.parameters()}
-        return [
-            *(p for p in self.vf_features_extractor.parameters() if id(p) not in shared),
-            *self.mlp_extractor.value_net.parameters(),
-            *self.value_net.parameters(),
-        ]
-
-    def _get_constructor_parameters(self) -> dict[str, Any]:
-        return {**super()._get_constructor_parameters(), "init": self.init}

@@ -14,16 +14,31 @@ from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.utils import polyak_update
 from torch import nn
 
-from custom_policies.fast import resolve_precision
-from custom_policies.metrics import RunningMeans
-from custom_policies.policies import PaperQPolicy
+from custom_policies.dqn.policies import PaperQNetwork, PaperQPolicy
+from custom_policies.metrics import ReportsStepMetrics, RunningMeans
+from custom_policies.precision import resolve_precision
 
 TargetMode = Literal["online", "target", "double"]
 TARGET_MODES: tuple[str, ...] = ("online", "target", "double")
 LOSSES: tuple[str, ...] = ("mse", "huber")
 
 
-class PaperDQN(DQN):
+def keras_accuracy(q_values: th.Tensor, actions: th.Tensor, targets: th.Tensor) -> th.Tensor:
+    """Keras's categorical accuracy of ``model.fit(state, target_vector)`` (SPEC.md: accuracy).
+
+    The target vector is the prediction with the taken action's entry replaced by the TD target;
+    a row counts when its argmax equals the prediction's argmax.
+
+    :param q_values: predictions Q(s, .), shape (batch, actions).
+    :param actions: taken actions, shape (batch, 1), int64.
+    :param targets: TD targets for the taken actions, shape (batch, 1).
+    :return: the share of rows that agree, a 0-d tensor.
+    """
+    target_vector = q_values.detach().scatter(1, actions, targets)
+    return (target_vector.argmax(dim=1) == q_values.argmax(dim=1)).float().mean()
+
+
+class PaperDQN(ReportsStepMetrics, DQN):
     """SB3's DQN with the settings the paper needs and SB3 lacks.
 
     :param target_mode: ``online``: Y = r + g max_a Q(s', a), no target network (the paper's DQN);
@@ -38,9 +53,12 @@ class PaperDQN(DQN):
         forward pass; the dense layers, loss and optimizer stay fp32) or ``auto`` (bf16 where the
         CPU or GPU runs it natively, else fp32).
     :param channels_last: convert a convolutional Q-network to torch's channels_last layout.
-    Other parameters are SB3's. Each gradient step also computes the paper's "accuracy" (SPEC.md):
-    the share of the batch where argmax of the target vector equals argmax of the prediction.
+    Other parameters are SB3's. Each gradient step also computes the paper's "accuracy"
+    (:func:`keras_accuracy`); loss and accuracy reach the episode logger through
+    :class:`~custom_policies.metrics.ReportsStepMetrics`.
     """
+
+    step_metric_names: ClassVar[tuple[str, ...]] = ("loss", "accuracy")
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
         **DQN.policy_aliases,
@@ -51,7 +69,7 @@ class PaperDQN(DQN):
         self,
         policy: str | type[PaperQPolicy],
         env: Any,
-        *args: Any,
+        *,
         target_mode: TargetMode = "target",
         loss: str = "huber",
         max_grad_norm: float | None = 10,
@@ -74,14 +92,19 @@ class PaperDQN(DQN):
         self._episode_ended = False
         steps = 1 if self.target_update_per_episode else int(target_update_interval)
         super().__init__(
-            policy, env, *args, max_grad_norm=max_grad_norm, target_update_interval=steps, **kwargs
+            policy,
+            env,
+            # None (no clipping) is handled in train(); SB3 only stores the value, though typed float.
+            max_grad_norm=max_grad_norm,  # type: ignore[arg-type]
+            target_update_interval=steps,
+            **kwargs,
         )
 
     def _setup_model(self) -> None:
         # Resolved here, so that a model loaded on other hardware picks its own precision.
         self.policy_kwargs["features_dtype"] = resolve_precision(self.precision, self.device)
         super()._setup_model()
-        self.paper_metrics = RunningMeans()
+        self.step_metrics = RunningMeans()
         self.exploration_rate = self._scheduled_exploration_rate()
         if self.target_mode == "online":
             # No target network: alias it to the online one, so no copy is kept or saved (for the
@@ -90,6 +113,7 @@ class PaperDQN(DQN):
             self._create_aliases()
         convolutional = any(isinstance(m, nn.Conv2d) for m in self.policy.modules())
         if convolutional and self.channels_last:
+            # Module.to accepts memory_format at runtime (torch docs), but its typed overloads omit it.
             self.policy.to(memory_format=th.channels_last)  # type: ignore[call-overload]
 
     def predict(
@@ -105,23 +129,27 @@ class PaperDQN(DQN):
 
     def set_parameters(
         self,
-        load_path_or_dict: str | dict[str, dict],
+        load_path_or_dict: str | dict[str, th.Tensor],
         exact_match: bool = True,
         device: th.device | str = "auto",
     ) -> None:
         """SB3's loader; without a target network, the online weights fill the aliased target's keys
         (older files kept a stale target copy there, which must not overwrite the online network)."""
         if self.target_mode == "online":
-            if not isinstance(load_path_or_dict, dict):
-                _, load_path_or_dict, _ = load_from_zip_file(load_path_or_dict, device=device)
-            policy = dict(load_path_or_dict["policy"])
+            params: dict[str, Any]  # {"policy": state dict, "policy.optimizer": ...}; SB3 types it loosely
+            if isinstance(load_path_or_dict, dict):
+                params = dict(load_path_or_dict)
+            else:
+                _, params, _ = load_from_zip_file(load_path_or_dict, device=device)
+            policy = dict(params["policy"])
             online = {k.removeprefix("q_net."): v for k, v in policy.items() if k.startswith("q_net.")}
             policy.update({f"q_net_target.{k}": v for k, v in online.items()})
-            load_path_or_dict = {**load_path_or_dict, "policy": policy}
+            merged: dict[str, Any] = {**params, "policy": policy}
+            load_path_or_dict = merged
         super().set_parameters(load_path_or_dict, exact_match, device)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "paper_metrics"]
+        return [*super()._excluded_save_params(), "step_metrics"]
 
     def _scheduled_exploration_rate(self) -> float:
         if self.exploration_decay is None:
@@ -167,7 +195,7 @@ class PaperDQN(DQN):
         less memory traffic per step.
         """
         q_net = self.q_net
-        if not hasattr(q_net, "head"):  # SB3's own QNetwork: one batched forward
+        if not isinstance(q_net, PaperQNetwork):  # SB3's own QNetwork: one batched forward
             both = q_net(th.cat((obs, next_obs)))
         else:
             features = q_net.extract_features(obs, q_net.features_extractor)
@@ -194,7 +222,8 @@ class PaperDQN(DQN):
         self._update_learning_rate(self.policy.optimizer)
         losses, accuracies = [], []
         for _ in range(gradient_steps):
-            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            assert self.replay_buffer is not None, "train() runs after _setup_model"
+            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
             discounts = data.discounts if data.discounts is not None else self.gamma
             q_values, next_values = self._q_values_and_targets(data.observations, data.next_observations)
             actions = data.actions.long()
@@ -202,10 +231,7 @@ class PaperDQN(DQN):
             chosen = q_values.gather(1, actions)
             loss = F.mse_loss(chosen, targets) if self.loss == "mse" else F.smooth_l1_loss(chosen, targets)
             with th.no_grad():
-                # Keras's categorical accuracy on the paper's target vector: the prediction with the
-                # taken action's entry replaced by the TD target.
-                target_vector = q_values.detach().scatter(1, actions, targets)
-                accuracy = (target_vector.argmax(dim=1) == q_values.argmax(dim=1)).float().mean()
+                accuracy = keras_accuracy(q_values, actions, targets)
             self.policy.optimizer.zero_grad()
             loss.backward()
             if self.max_grad_norm is not None:
@@ -213,7 +239,7 @@ class PaperDQN(DQN):
             self.policy.optimizer.step()
             losses.append(loss.item())
             accuracies.append(accuracy.item())
-            self.paper_metrics.add(loss=losses[-1], accuracy=accuracies[-1])
+            self.step_metrics.add(loss=losses[-1], accuracy=accuracies[-1])
         self._n_updates += gradient_steps
         self.exploration_rate = self._scheduled_exploration_rate()
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")

@@ -12,25 +12,8 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.policies import BasePolicy
 
-from custom_policies.policies import PaperActorCriticPolicy
-
-
-class RewardToGoRolloutBuffer(RolloutBuffer):
-    """SB3's GAE advantages, with value targets replaced by the discounted reward-to-go.
-
-    R_t = r_t + gamma * R_{t+1} within an episode; at the rollout's end R_T is the critic's value
-    of the next state (0 if that step terminated). SB3 already adds gamma * V(s_T) to the reward
-    of a step truncated at the time limit, so truncation bootstraps too.
-    """
-
-    def compute_returns_and_advantage(self, last_values: th.Tensor, dones: np.ndarray) -> None:
-        super().compute_returns_and_advantage(last_values, dones)
-        future = last_values.clone().cpu().numpy().flatten() * (1.0 - dones.astype(np.float32))
-        for step in reversed(range(self.buffer_size)):
-            if step < self.buffer_size - 1:
-                future = future * (1.0 - self.episode_starts[step + 1])
-            future = self.rewards[step] + self.gamma * future
-            self.returns[step] = future
+from custom_policies.ppo.buffers import RewardToGoRolloutBuffer
+from custom_policies.ppo.policies import PaperActorCriticPolicy
 
 
 class PaperPPO(PPO):
@@ -40,7 +23,13 @@ class PaperPPO(PPO):
     (no entropy bonus), stopping once approx KL(old, new) > 1.5 * target_kl, measured after the step
     as the reference code does; then always ``vf_n_epochs`` full-batch critic iterations on the MSE
     to the reward-to-go. ``learning_rate`` is the actor's, ``vf_learning_rate`` the critic's.
-    ``batch_size``, ``ent_coef``, ``vf_coef`` and ``max_grad_norm`` play no part in this update.
+    ``ent_coef``, ``vf_coef`` and ``max_grad_norm`` play no part in this update.
+
+    :param batch_size: None (the default): the whole rollout, which is what the update uses; SB3's
+        mini-batch size is otherwise unused here.
+    :param vf_learning_rate: the critic's Adam learning rate.
+    :param vf_n_epochs: full-batch critic iterations per rollout.
+    :param rollout_buffer_class: :class:`RewardToGoRolloutBuffer`, the paper's value targets.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
@@ -52,26 +41,40 @@ class PaperPPO(PPO):
         self,
         policy: str | type[PaperActorCriticPolicy],
         env: Any,
-        *args: Any,
+        *,
+        n_steps: int = 2048,
+        batch_size: int | None = None,
         vf_learning_rate: float = 1e-3,
         vf_n_epochs: int = 80,
+        rollout_buffer_class: type[RolloutBuffer] | None = RewardToGoRolloutBuffer,
         **kwargs: Any,
     ) -> None:
         self.vf_learning_rate = vf_learning_rate
         self.vf_n_epochs = vf_n_epochs
-        kwargs.setdefault("rollout_buffer_class", RewardToGoRolloutBuffer)
-        kwargs.setdefault("batch_size", kwargs.get("n_steps", 2048))
-        super().__init__(policy, env, *args, **kwargs)
+        super().__init__(
+            policy,
+            env,
+            n_steps=n_steps,
+            batch_size=n_steps if batch_size is None else batch_size,
+            rollout_buffer_class=rollout_buffer_class,
+            **kwargs,
+        )
 
     def _setup_model(self) -> None:
         super()._setup_model()
         policy = self.policy
         assert isinstance(policy, PaperActorCriticPolicy), "PaperPPO needs a PaperActorCriticPolicy"
+        # SB3 types optimizer_class as type[Optimizer], whose base __init__ takes no lr; every
+        # concrete optimizer does (SB3's own policies ignore the same call).
         policy.optimizer = policy.optimizer_class(
-            policy.actor_parameters(), lr=self.lr_schedule(1), **policy.optimizer_kwargs
+            policy.actor_parameters(),
+            lr=self.lr_schedule(1),  # type: ignore[call-arg]
+            **policy.optimizer_kwargs,
         )
         self.critic_optimizer = policy.optimizer_class(
-            policy.critic_parameters(), lr=self.vf_learning_rate, **policy.optimizer_kwargs
+            policy.critic_parameters(),
+            lr=self.vf_learning_rate,  # type: ignore[call-arg]
+            **policy.optimizer_kwargs,
         )
 
     def _excluded_save_params(self) -> list[str]:
@@ -109,7 +112,9 @@ class PaperPPO(PPO):
     def train(self) -> None:
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
-        clip_range = self.clip_range(self._current_progress_remaining)  # type: ignore[operator]
+        schedule = self.clip_range
+        assert callable(schedule), "SB3's _setup_model makes clip_range a schedule"
+        clip_range = schedule(self._current_progress_remaining)
         data = next(self.rollout_buffer.get(batch_size=None))
         actions = (
             data.actions.long().flatten() if isinstance(self.action_space, spaces.Discrete) else data.actions

@@ -1,0 +1,112 @@
+"""Worker processes shared by ``harness.reproduce`` and ``harness.tune``.
+
+One rule for torch threads per worker, spawned workers that pull tasks from a queue, a watchdog that
+ends a worker when its parent dies (a SIGKILL to the parent must not leave runs going on), and
+Ctrl-C relayed to every worker as SIGINT so each can mark its run ``failed: interrupted``.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import queue
+import signal
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from harness.errors import HarnessError
+
+
+def threads_per_worker(workers: int) -> int:
+    """torch threads for each of ``workers`` processes: the cores shared out, at least one."""
+    return max(1, (os.cpu_count() or 1) // max(1, workers))
+
+
+@dataclass(frozen=True)
+class Task:
+    """``function(*args)`` in a worker; ``function`` must be importable (module level)."""
+
+    key: str
+    function: Callable[..., None]
+    args: tuple[Any, ...] = ()
+
+
+@dataclass(frozen=True)
+class Event:
+    """What a worker reports: ``start``, ``done``, ``failed`` (with the reason) or ``interrupted``."""
+
+    kind: str
+    key: str
+    detail: str | None = None
+
+
+def _exit_with_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(1.0)
+    os._exit(1)
+
+
+def _worker(tasks: Any, events: Any, threads: int, parent: int) -> None:
+    import torch
+
+    torch.set_num_threads(threads)
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+    while (task := tasks.get()) is not None:
+        events.put(Event("start", task.key))
+        try:
+            task.function(*task.args)
+            events.put(Event("done", task.key))
+        except KeyboardInterrupt:
+            events.put(Event("interrupted", task.key))
+            return
+        except Exception as error:  # reported to the parent; a run folder's status holds it too
+            events.put(Event("failed", task.key, f"{type(error).__name__}: {error}"))
+
+
+def run_tasks(
+    tasks: Sequence[Task],
+    workers: int,
+    on_event: Callable[[Event], None],
+    tick: Callable[[], None] | None = None,
+) -> None:
+    """Run ``tasks`` in order on ``workers`` spawned processes, each with :func:`threads_per_worker`
+    torch threads; ``on_event`` sees every event, ``tick`` runs about once a second.
+
+    On Ctrl-C every worker gets SIGINT and is joined, then KeyboardInterrupt propagates.
+    """
+    context = mp.get_context("spawn")
+    task_queue, events = context.Queue(), context.Queue()
+    for task in tasks:
+        task_queue.put(task)
+    processes = [
+        context.Process(target=_worker, args=(task_queue, events, threads_per_worker(workers), os.getpid()))
+        for _ in range(workers)
+    ]
+    for process in processes:
+        task_queue.put(None)
+        process.start()
+    ended = 0
+    try:
+        while ended < len(tasks):
+            try:
+                event = events.get(timeout=1.0)
+            except queue.Empty:
+                if not any(p.is_alive() for p in processes):
+                    raise HarnessError("all workers stopped before their tasks were done") from None
+                if tick is not None:
+                    tick()
+                continue
+            ended += event.kind != "start"
+            on_event(event)
+    except KeyboardInterrupt:
+        for process in processes:
+            if process.is_alive() and process.pid:
+                os.kill(process.pid, signal.SIGINT)
+        for process in processes:
+            process.join(timeout=30)
+        raise
+    for process in processes:
+        process.join(timeout=30)

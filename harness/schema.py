@@ -1,0 +1,190 @@
+"""The experiment schema: every section and key an experiment YAML may hold, and what each allows.
+
+Checks only: nothing here changes the config it reads. :mod:`harness.config` runs these checks,
+then resolves the defaults into a typed :class:`~harness.config.Experiment`.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable, Mapping
+from typing import Any, TypeGuard
+
+from harness.errors import HarnessError
+from harness.methods import ACTIVATIONS, EXTRACTORS, INITS, OPTIMIZERS
+
+SECTIONS = (
+    "description",
+    "method",
+    "paper_score",
+    "group",
+    "estimate_s",
+    "env",
+    "policy",
+    "algo",
+    "budget",
+    "test",
+    "provenance",
+)
+REQUIRED = ("description", "method", "env", "algo", "budget")
+OBSERVATIONS = ("state", "pixels")
+# paper: the paper's experiments; comparison: SB3/zoo rows; tuned: from a study; custom: the user's.
+GROUPS = ("paper", "comparison", "tuned", "custom")
+SCHEDULE = re.compile(r"^lin_(\d+(?:\.\d*)?(?:[eE][-+]?\d+)?)$")
+
+
+def is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def is_number(value: Any) -> TypeGuard[int | float]:
+    """A finite int or float (not a bool)."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _names(table: Mapping[str, Any] | tuple[str, ...]) -> str:
+    return ", ".join(table)
+
+
+def _check(condition: bool, source: str, key: str, allowed: str, value: Any) -> None:
+    if not condition:
+        raise HarnessError(f"{source}: {key} must be {allowed}, got {value!r}")
+
+
+def _positive_int(v: Any) -> bool:
+    return is_int(v) and v >= 1
+
+
+Rule = tuple[Callable[[Any], bool], str]
+
+TOP_LEVEL: dict[str, Rule] = {
+    "description": (lambda v: isinstance(v, str) and bool(v.strip()), "a non-empty string"),
+    "method": (lambda v: isinstance(v, str), "a method name (python -m harness.experiments)"),
+    "paper_score": (lambda v: v is None or is_number(v), "a number or null"),
+    "group": (lambda v: v in GROUPS, f"one of {_names(GROUPS)}"),
+    "estimate_s": (lambda v: v is None or (is_number(v) and v > 0), "a positive number of seconds"),
+    "provenance": (lambda v: v is None or isinstance(v, dict), "a mapping"),
+}
+
+# Shape checks of the non-algo sections: key -> (test, what is allowed).
+SECTION_RULES: dict[str, dict[str, Rule]] = {
+    "env": {
+        "id": (lambda v: v == "CartPole-v1", "CartPole-v1 (the environment this harness reproduces)"),
+        "terminal_reward": (lambda v: v is None or is_number(v), "a number or null (no shaping)"),
+        "observation": (lambda v: v in OBSERVATIONS, f"one of {_names(OBSERVATIONS)}"),
+        "frame_stack": (_positive_int, "an integer >= 1"),
+        "n_envs": (_positive_int, "an integer >= 1"),
+        "downsample": (_positive_int, "an integer >= 1 (every N-th pixel)"),
+    },
+    "policy": {
+        "net_arch": (
+            lambda v: (
+                (isinstance(v, list) and all(is_int(x) and x > 0 for x in v))
+                or (isinstance(v, dict) and set(v) <= {"pi", "vf", "qf"})
+            ),
+            "a list of positive layer sizes, or a dict with pi/vf lists",
+        ),
+        "activation": (lambda v: v in ACTIVATIONS, _names(ACTIVATIONS)),
+        "init": (lambda v: v in INITS, _names(INITS)),
+        "dueling": (lambda v: isinstance(v, bool), "true or false"),
+        "optimizer": (lambda v: v in OPTIMIZERS, _names(OPTIMIZERS)),
+        "optimizer_kwargs": (lambda v: isinstance(v, dict), "a mapping of torch optimizer arguments"),
+        "ortho_init": (lambda v: isinstance(v, bool), "true or false"),
+        "n_quantiles": (_positive_int, "a positive integer"),
+        "extractor": (lambda v: v in EXTRACTORS, _names(EXTRACTORS)),
+        "normalize_images": (lambda v: isinstance(v, bool), "true or false"),
+    },
+    "budget": {
+        "episodes": (lambda v: v is None or _positive_int(v), "a positive integer or null"),
+        "timesteps": (lambda v: v is None or _positive_int(v), "a positive integer or null"),
+        "stop_score": (lambda v: v is None or (is_number(v) and v > 0), "a positive number or null"),
+        "eval_stop": (
+            lambda v: (
+                v is None
+                or (
+                    isinstance(v, dict)
+                    and set(v) == {"every", "episodes", "score"}
+                    and all(is_number(x) and x > 0 for x in v.values())
+                )
+            ),
+            "null or {every: env steps, episodes: N, score: S} (stop once a greedy evaluation reaches S)",
+        ),
+    },
+    "test": {
+        "episodes": (_positive_int, "a positive integer"),
+    },
+}
+
+# Value checks of algo keys, by SB3's names (the keys themselves come from the method's class).
+POSITIVE = frozenset(
+    {
+        "learning_rate",
+        "vf_learning_rate",
+        "buffer_size",
+        "batch_size",
+        "n_steps",
+        "n_epochs",
+        "vf_n_epochs",
+        "target_kl",
+        "n_critic_updates",
+        "cg_max_steps",
+        "cg_damping",
+        "clip_range",
+        "max_grad_norm",
+    }
+)
+UNIT = frozenset(
+    {
+        "gamma",
+        "gae_lambda",
+        "tau",
+        "exploration_initial_eps",
+        "exploration_final_eps",
+        "exploration_decay",
+        "exploration_fraction",
+    }
+)
+NON_NEGATIVE = frozenset({"learning_starts", "ent_coef", "vf_coef"})
+NULLABLE = frozenset({"max_grad_norm", "target_kl", "exploration_decay"})  # null: no clipping, no stop...
+SCHEDULED = frozenset({"learning_rate", "clip_range"})
+
+
+def check_algo_value(source: str, key: str, value: Any, default: Any) -> None:
+    """One algo value against its rule; None passes where the class's default is None or null
+    means "off" (NULLABLE)."""
+    where = f"algo.{key}"
+    if value is None and (default is None or key in NULLABLE):
+        return
+    if isinstance(value, str) and key in SCHEDULED:
+        _check(bool(SCHEDULE.match(value)), source, where, "a positive number or lin_<start>", value)
+    elif key in POSITIVE:
+        _check(is_number(value) and value > 0, source, where, "a positive number", value)
+    elif key in UNIT:
+        _check(is_number(value) and 0 < value <= 1, source, where, "a number in (0, 1]", value)
+    elif key in NON_NEGATIVE:
+        _check(is_number(value) and value >= 0, source, where, "a number >= 0", value)
+
+
+def check_shape(raw: Mapping[str, Any], source: str) -> None:
+    """Top-level keys and the env/policy/budget/test sections; raises naming the file and the key."""
+    for key in raw:
+        _check(key in SECTIONS, source, "each top-level key", f"one of {', '.join(SECTIONS)}", key)
+    for key in REQUIRED:
+        if key not in raw:
+            raise HarnessError(f"{source}: missing required key {key!r}")
+    for key, (test, allowed) in TOP_LEVEL.items():
+        if key in raw:
+            _check(test(raw[key]), source, key, allowed, raw[key])
+    for section, rules in SECTION_RULES.items():
+        values = raw.get(section) or {}
+        _check(isinstance(values, dict), source, section, "a mapping", values)
+        for key, value in values.items():
+            if key not in rules:
+                raise HarnessError(f"{source}: unknown key {section}.{key}; allowed: {', '.join(rules)}")
+            test, allowed = rules[key]
+            _check(test(value), source, f"{section}.{key}", allowed, value)
+    _check(isinstance(raw["algo"], dict), source, "algo", "a mapping", raw["algo"])
+    budget = raw["budget"]
+    if (budget.get("episodes") is None) == (budget.get("timesteps") is None):
+        raise HarnessError(f"{source}: budget needs exactly one of budget.episodes and budget.timesteps")
