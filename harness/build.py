@@ -33,6 +33,7 @@ def policy_kwargs(config: Experiment) -> dict[str, Any]:
         elif key == "optimizer_kwargs":
             value = {k: tuple(v) if isinstance(v, list) else v for k, v in value.items()}
         kwargs[POLICY_KEYWORDS[key]] = value
+    kwargs.setdefault("normalize_images", not config.pixels)  # configs written before 2026-12-14 lack it
     return kwargs
 
 
@@ -56,8 +57,3 @@ def build_model(config: Experiment, env: VecEnv, seed: int, device: str = "cpu")
         policy_kwargs=policy_kwargs(config),
         **algo_kwargs(config),
     )
-
-
-def load_model(method: str, path: str, device: str = "cpu") -> BaseAlgorithm:
-    """A saved model of ``method``."""
-    return get_method(method).algo_class.load(path, device=device)

@@ -9,11 +9,11 @@ from typing import Any
 
 import numpy as np
 
-from harness.build import load_model
 from harness.config import read_run_config
 from harness.episodes import held_out_seeds, run_episodes
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.rundir import read_status, write_atomic
+from harness.safe_load import load_model
 
 
 def evaluate(
@@ -31,7 +31,7 @@ def evaluate(
         raise HarnessError(f"--episodes must be positive, got {episodes}")
     config, _ = read_run_config(run_dir / "config.yaml")
     episodes = episodes or config.test_episodes
-    model = load_model(config.method, str(run_dir / "model.zip"), device=device)
+    model = load_model(config, run_dir / "model.zip", device=device)
     seeds = held_out_seeds(episodes)
     scores = run_episodes(model, config, seeds, run_dir / "videos" if video else None)
     result = {

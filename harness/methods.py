@@ -180,18 +180,22 @@ class Method:
 
     def algo_defaults(self) -> dict[str, Any]:
         """Every algo key this method accepts, with its class default."""
-        return dict(_signature_defaults(self.algo_class))
+        return {k: v for k, v in _signature_defaults(self.algo_class) if k not in RESERVED}
+
+    def class_default(self, name: str) -> Any:
+        """The algorithm class's default for keyword ``name``, reserved ones too (e.g. buffer classes)."""
+        return dict(_signature_defaults(self.algo_class)).get(name)
 
     def policy_keys(self) -> set[str]:
         """The policy section keys this method's policy accepts."""
         accepted = {name for name, _ in _signature_defaults(self.policy_class)}
-        return {key for key, keyword in POLICY_KEYWORDS.items() if keyword in accepted}
+        return {key for key, keyword in POLICY_KEYWORDS.items() if keyword in accepted - RESERVED}
 
 
 @functools.cache
 def _signature_defaults(cls: type) -> tuple[tuple[str, Any], ...]:
     """``cls(...)``'s keyword arguments and defaults, following ``**kwargs`` up the class hierarchy
-    (a subclass's default wins), less the reserved ones."""
+    (a subclass's default wins)."""
     found: dict[str, Any] = {}
     for klass in cls.__mro__:
         init = klass.__dict__.get("__init__")
@@ -203,7 +207,7 @@ def _signature_defaults(cls: type) -> tuple[tuple[str, Any], ...]:
                 found[p.name] = None if p.default is inspect.Parameter.empty else p.default
         if not any(p.kind == p.VAR_KEYWORD for p in params):
             break
-    return tuple((name, value) for name, value in found.items() if name not in RESERVED)
+    return tuple(found.items())
 
 
 def _paper_dqn(summary: str, target_mode: str, dueling: bool = False) -> Method:

@@ -10,10 +10,10 @@ import torch as th
 from gymnasium import spaces
 
 from custom_policies import PaperPPO, RewardToGoRolloutBuffer
-from harness.build import load_model
 from harness.callbacks import EPISODE_COLUMNS, EPOCH_COLUMNS
 from harness.config import load_experiment
 from harness.evaluate import evaluate
+from harness.safe_load import load_model
 from harness.train import train
 from tests.conftest import build
 
@@ -114,7 +114,7 @@ def test_critic_optimizer_survives_save_and_load(tmp_path):
     model = build("ppo", "algo.n_steps=200")
     model.learn(200)
     model.save(tmp_path / "model.zip")
-    loaded = load_model("ppo", str(tmp_path / "model.zip"))
+    loaded = load_model(load_experiment("ppo"), tmp_path / "model.zip")
     assert isinstance(loaded, PaperPPO)
     saved, restored = model.critic_optimizer.state_dict(), loaded.critic_optimizer.state_dict()
     assert saved["param_groups"][0]["lr"] == restored["param_groups"][0]["lr"] == 1e-3
