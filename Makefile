@@ -1,19 +1,27 @@
-# The verbs users type. Each one creates .venv on first use (torch's CPU build first, then the package).
+# The verbs users type. Each one creates .venv on first use: torch's CPU build first, then the exact
+# versions in requirements.lock (LOCK= resolves afresh from pyproject.toml), then the package.
 VENV ?= .venv
 PY := $(VENV)/bin/python
 TORCH ?= torch==2.13.0
+LOCK ?= requirements.lock
+HOST ?= 127.0.0.1
 export SDL_VIDEODRIVER ?= dummy
 
-.PHONY: install test lint format postgres reproduce report tensorboard tune dashboard bench bench-pixels clean
+.PHONY: install lock test lint format postgres reproduce report tensorboard tune dashboard bench bench-pixels clean
 
-$(VENV)/.installed: pyproject.toml
+$(VENV)/.installed: pyproject.toml $(wildcard $(LOCK))
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q "$(TORCH)"
-	$(PY) -m pip install -q -e ".[dev]"
+	$(if $(LOCK),$(PY) -m pip install -q -r $(LOCK) && $(PY) -m pip install -q --no-deps -e ".[dev]",$(PY) -m pip install -q -e ".[dev]")
 	touch $@
 
 install: $(VENV)/.installed
+
+# requirements.lock: every package of the working .venv at its exact version (torch comes from TORCH).
+lock:
+	test -x $(PY) || $(MAKE) install LOCK=
+	$(PY) -m pip freeze --exclude-editable | grep -v -E '^torch==' > requirements.lock
 
 lint: install
 	$(PY) -m ruff check .
@@ -41,8 +49,9 @@ reproduce: install
 report: install
 	$(PY) -m harness.report
 
+# Servers listen on loopback only; HOST=0.0.0.0 to serve other machines (no authentication).
 tensorboard: install
-	$(VENV)/bin/tensorboard --logdir runs
+	$(VENV)/bin/tensorboard --logdir runs --host $(HOST)
 
 # make tune METHOD=ddqn [ARGS="--trials 40 --jobs 2"]
 tune: install
@@ -50,9 +59,12 @@ tune: install
 
 # make dashboard [STUDY=ddqn]: optuna-dashboard on the study's journal (or STORAGE=postgresql://...)
 STUDY ?= ddqn
-dashboard: install
-	$(PY) -m pip install -q optuna-dashboard
-	$(VENV)/bin/optuna-dashboard $(or $(STORAGE),runs/studies/$(STUDY)/journal.log)
+$(VENV)/.dashboard: $(VENV)/.installed
+	$(PY) -m pip install -q -e ".[dashboard]"
+	touch $@
+
+dashboard: $(VENV)/.dashboard
+	$(VENV)/bin/optuna-dashboard --host $(HOST) $(or $(STORAGE),runs/studies/$(STUDY)/journal.log)
 
 bench: install
 	$(PY) bench/bench_dqn.py

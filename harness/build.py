@@ -2,15 +2,57 @@
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 from typing import Any
 
+import numpy as np
+import torch as th
+from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import VecEnv
 
 from harness.config import Experiment
+from harness.errors import HarnessError
 from harness.methods import ACTIVATIONS, EXTRACTORS, OPTIMIZERS, POLICY_KEYWORDS, get_method
 from harness.schema import SCHEDULE
+
+
+def check_device(device: str) -> None:
+    """``cpu``, ``cuda``, ``cuda:N``, ``auto`` or another torch device string; else one clear error."""
+    if device == "auto":
+        return
+    try:
+        th.device(device)
+    except RuntimeError:
+        raise HarnessError(f"--device must be cpu, cuda, cuda:N or auto, got {device!r}") from None
+
+
+def _available_memory() -> int:
+    """Bytes of memory available now (Linux's MemAvailable), else the machine's total."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+
+
+def check_replay_memory(config: Experiment, observation_space: spaces.Space[Any]) -> None:
+    """Refuse a replay buffer whose observations alone would not fit in the memory available now."""
+    size = config.algo.get("buffer_size")
+    if not size or observation_space.shape is None or observation_space.dtype is None:
+        return
+    per_observation = int(np.prod(observation_space.shape)) * observation_space.dtype.itemsize
+    copies = 1 if config.algo.get("optimize_memory_usage") else 2  # obs and next_obs
+    need, available = int(size) * per_observation * copies, _available_memory()
+    if need > available:
+        raise HarnessError(
+            f"algo.buffer_size {size} needs {need / 2**30:.1f} GiB for its observations, but "
+            f"{available / 2**30:.1f} GiB is available; use a smaller buffer"
+        )
 
 
 def schedule(value: Any) -> Any:

@@ -16,7 +16,7 @@ from typing import Any
 
 from harness.errors import HarnessError
 from harness.methods import METHODS, Method, get_method
-from harness.schema import check_algo_value, check_shape
+from harness.schema import check_algo_type, check_algo_value, check_shape
 from harness.yamlio import dump_yaml, parse_yaml, read_mapping
 
 EXPERIMENTS_DIR = Path(__file__).parent / "experiments"
@@ -151,13 +151,14 @@ def _check_fixed(raw: Mapping[str, Any], method: Method, source: str) -> None:
 
 
 def _resolve_algo(raw: Mapping[str, Any], method: Method, source: str) -> dict[str, Any]:
-    defaults = method.algo_defaults()
+    defaults, hints = method.algo_defaults(), method.algo_hints()
     for key, value in raw["algo"].items():
         if key not in defaults:
             raise HarnessError(
                 f"{source}: unknown key algo.{key} for method {raw['method']} "
                 f"({method.algo_class.__name__}); allowed: {', '.join(sorted(defaults))}"
             )
+        check_algo_type(source, key, value, hints.get(key))
         check_algo_value(source, key, value, defaults[key])
     return _layered(defaults, _fixed(method, "algo"), raw["algo"])
 
@@ -275,7 +276,10 @@ def read_run_config(path: Path) -> tuple[Experiment, int | None]:
     data = read_mapping(path)
     if "method" not in data:
         raise HarnessError(f"{path}: not a run config (no method)")
-    return Experiment.from_dict(data, name=path.parent.parent.name), data.get("seed")
+    try:
+        return Experiment.from_dict(data, name=path.parent.parent.name), data.get("seed")
+    except (TypeError, ValueError, KeyError) as error:
+        raise HarnessError(f"{path}: not a run config this harness can read ({error})") from None
 
 
 def dump_run_config(config: Experiment, seed: int) -> str:

@@ -13,7 +13,7 @@ from harness.config import Experiment
 from harness.pixels import PixelObservation
 
 
-class TerminalReward(gym.Wrapper):
+class TerminalReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
     """Replace the reward of a terminating step by a constant; truncation keeps its reward.
 
     The paper gives -100 (DQN family) or 0 (PPO) when the pole falls or the cart leaves the track,
@@ -21,7 +21,10 @@ class TerminalReward(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env[Any, Any], terminal_reward: float) -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(
+            self, terminal_reward=terminal_reward
+        )  # env.spec rebuilds it
+        gym.Wrapper.__init__(self, env)
         self.terminal_reward = float(terminal_reward)
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from harness.build import check_device
 from harness.config import read_run_config
 from harness.episodes import held_out_seeds, run_episodes
 from harness.errors import ArgumentParser, HarnessError, run_cli
@@ -27,6 +28,7 @@ def evaluate(
         )
     if read_status(run_dir) != "done" or not (run_dir / "model.zip").is_file():
         raise HarnessError(f"{run_dir} holds no finished run (status {read_status(run_dir)}); train it first")
+    check_device(device)
     if episodes is not None and episodes <= 0:
         raise HarnessError(f"--episodes must be positive, got {episodes}")
     config, _ = read_run_config(run_dir / "config.yaml")

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import functools
 import inspect
+import sys
+import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -182,6 +184,10 @@ class Method:
         """Every algo key this method accepts, with its class default."""
         return {k: v for k, v in _signature_defaults(self.algo_class) if k not in RESERVED}
 
+    def algo_hints(self) -> dict[str, Any]:
+        """The type annotation of each algo key, where it can be evaluated (for the schema's checks)."""
+        return dict(_signature_hints(self.algo_class))
+
     def class_default(self, name: str) -> Any:
         """The algorithm class's default for keyword ``name``, reserved ones too (e.g. buffer classes)."""
         return dict(_signature_defaults(self.algo_class)).get(name)
@@ -205,6 +211,31 @@ def _signature_defaults(cls: type) -> tuple[tuple[str, Any], ...]:
         for p in params:
             if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY) and p.name not in found:
                 found[p.name] = None if p.default is inspect.Parameter.empty else p.default
+        if not any(p.kind == p.VAR_KEYWORD for p in params):
+            break
+    return tuple(found.items())
+
+
+@functools.cache
+def _signature_hints(cls: type) -> tuple[tuple[str, Any], ...]:
+    """Evaluated annotations of ``cls(...)``'s keyword arguments, as :func:`_signature_defaults` walks
+    them; an annotation naming a type-checking-only import is left out (unchecked)."""
+    found: dict[str, Any] = {}
+    for klass in cls.__mro__:
+        init = klass.__dict__.get("__init__")
+        if init is None:
+            continue
+        namespace = {**vars(typing), **vars(sys.modules[klass.__module__])}
+        params = inspect.signature(init).parameters.values()
+        for p in params:
+            if p.name in found or p.annotation is inspect.Parameter.empty:
+                continue
+            try:
+                found[p.name] = (
+                    eval(p.annotation, namespace) if isinstance(p.annotation, str) else p.annotation
+                )
+            except Exception:  # e.g. a name imported under TYPE_CHECKING only
+                continue
         if not any(p.kind == p.VAR_KEYWORD for p in params):
             break
     return tuple(found.items())

@@ -21,7 +21,7 @@ def binarise(frame: np.ndarray) -> np.ndarray:
     return ((frame[..., 0] & frame[..., 1] & frame[..., 2]) == 255).view(np.uint8)
 
 
-class PixelObservation(gym.ObservationWrapper):
+class PixelObservation(gym.ObservationWrapper[Any, Any, Any], gym.utils.RecordConstructorArgs):
     """Replace the observation by ``env.render()``: drop the top rows, keep every ``downsample``-th
     row and column, binarise (white 1, anything else 0).
 
@@ -32,10 +32,12 @@ class PixelObservation(gym.ObservationWrapper):
     """
 
     def __init__(self, env: gym.Env, downsample: int = 2, crop_top: int = CROP_TOP) -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self, downsample=downsample, crop_top=crop_top)
+        gym.ObservationWrapper.__init__(self, env)
         if env.render_mode != "rgb_array":
             raise ValueError(f"PixelObservation needs render_mode='rgb_array', got {env.render_mode!r}")
         self.downsample, self.crop_top = int(downsample), int(crop_top)
+        self.metadata = {**env.metadata, "render_modes": ["rgb_array"]}  # the frames are the observation
         cartpole = env.unwrapped
         assert isinstance(cartpole, CartPoleEnv), "the frame geometry is CartPole's"
         height, width = cartpole.screen_height, cartpole.screen_width

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import os
+import platform
 import sys
+from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -91,6 +93,31 @@ def summarise(name: str, runs: list[RunData]) -> dict[str, Any]:
     }
 
 
+PACKAGES = (
+    "cartpole-harness",
+    "torch",
+    "stable_baselines3",
+    "sb3_contrib",
+    "gymnasium",
+    "numpy",
+    "pandas",
+    "scipy",
+    "optuna",
+    "matplotlib",
+)
+
+
+def versions_text() -> str:
+    """Python, the platform and the installed versions of the packages the results depend on."""
+    lines = [f"python {platform.python_version()}", f"platform {platform.platform()}"]
+    for name in PACKAGES:
+        try:
+            lines.append(f"{name} {metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            lines.append(f"{name} not installed")
+    return "\n".join(lines) + "\n"
+
+
 def _fmt(value: Any, digits: int = 1) -> str:
     if value is None or (isinstance(value, float) and np.isnan(value)):
         return "-"
@@ -126,19 +153,30 @@ def results_markdown(summary: pd.DataFrame, found: dict[str, list[RunData]], res
         "Figures: "
         + ", ".join(f"[{p.stem}](figures/{p.name})" for p in sorted((results_dir / "figures").glob("*.png"))),
         "",
+        "Package versions of this report's environment: [versions.txt](versions.txt).",
+        "",
     ]
     return "\n".join(lines)
 
 
-def report(runs_dir: Path = RUNS_DIR, results_dir: Path = RESULTS_DIR) -> pd.DataFrame:
-    """Write summary.csv, RESULTS.md and figures/ for every finished, tested run under ``runs_dir``."""
+def report(runs_dir: Path = RUNS_DIR, results_dir: Path = RESULTS_DIR, warn: bool = True) -> pd.DataFrame:
+    """Write summary.csv, RESULTS.md and figures/ for every finished, tested run under ``runs_dir``.
+
+    A damaged run folder is left out with a one-line warning on stderr (``warn``).
+    """
     from harness.figures import learning_curves, performance_profile  # matplotlib only when reporting
 
     runs_dir, results_dir = Path(runs_dir), Path(results_dir)
     if not runs_dir.is_dir():
         raise HarnessError(f"{runs_dir} does not exist; train something first (make reproduce)")
-    found = finished_runs(runs_dir)
+    if results_dir.exists() and not results_dir.is_dir():
+        raise HarnessError(f"{results_dir} is a file; give --out a folder")
+    found, damaged = finished_runs(runs_dir)
     if not found:
+        if damaged:
+            raise HarnessError(
+                f"{runs_dir} holds no readable finished run; {len(damaged)} damaged, e.g. {damaged[0]}"
+            )
         raise HarnessError(f"{runs_dir} holds no finished, tested runs; run make reproduce first")
     summary = pd.DataFrame([summarise(name, runs) for name, runs in found.items()], columns=SUMMARY_COLUMNS)
     # The paper's experiments first, then the rest; the rows' order does not depend on the folders'.
@@ -150,7 +188,10 @@ def report(runs_dir: Path = RUNS_DIR, results_dir: Path = RESULTS_DIR) -> pd.Dat
         learning_curves(found, metric, results_dir / "figures" / f"{metric}.png")
     performance_profile(found, results_dir / "figures" / "performance_profile.png")
     write_atomic(results_dir / "summary.csv", summary.to_csv(index=False))
+    write_atomic(results_dir / "versions.txt", versions_text())
     write_atomic(results_dir / "RESULTS.md", results_markdown(summary, found, results_dir))
+    for line in damaged if warn else []:
+        sys.stderr.write(f"warning: {line}\n")
     return summary
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import pandas as pd
 from tqdm.auto import tqdm
 
+from harness.build import check_device
 from harness.config import Experiment, list_experiments, load_experiment
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.pool import Event, Task, run_tasks
@@ -66,6 +67,10 @@ class ReproduceSettings:
     def __post_init__(self) -> None:
         if self.seeds < 1 or self.pixel_seeds < 0 or self.jobs < 1:
             raise HarnessError("--seeds and --jobs must be at least 1, --pixel-seeds at least 0")
+        check_device(self.device)
+        for option, path in (("--runs-dir", self.runs), ("--results-dir", self.results)):
+            if path.exists() and not path.is_dir():
+                raise HarnessError(f"{option} {path} is a file; give a folder")
 
     @property
     def runs(self) -> Path:

@@ -14,6 +14,7 @@ from typing import Any
 
 import pandas as pd
 
+from harness.errors import HarnessError
 from harness.rundir import is_finished
 from harness.yamlio import read_mapping
 
@@ -38,27 +39,71 @@ class RunData:
         return self.config.get("paper_score")
 
 
+class DamagedRun(Exception):
+    """A finished run folder whose files cannot be read as a run's: the message says which and why."""
+
+
+EPISODE_REQUIRED = ("episode", "timesteps", "score", "wall_s")
+
+
+def _episodes(path: Path) -> pd.DataFrame:
+    try:
+        episodes = pd.read_csv(path)
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as error:
+        raise DamagedRun(f"episodes.csv unreadable: {str(error).splitlines()[0]}") from None
+    missing = [c for c in EPISODE_REQUIRED if c not in episodes.columns]
+    if missing:
+        raise DamagedRun(f"episodes.csv lacks column {missing[0]}")
+    if episodes.empty or episodes[list(EPISODE_REQUIRED)].isna().any().any():
+        raise DamagedRun("episodes.csv is empty or has a cut or empty row")
+    return episodes
+
+
+def _test(path: Path) -> dict[str, Any]:
+    try:
+        test = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise DamagedRun(f"test.json unreadable: {error}") from None
+    if not isinstance(test, dict) or not isinstance(test.get("mean"), (int, float)):
+        raise DamagedRun("test.json has no test mean")
+    if not isinstance(test.get("scores"), list) or not test["scores"]:
+        raise DamagedRun("test.json has no test scores")
+    return test
+
+
 def read_run(run_dir: Path) -> RunData:
-    """A finished run folder's files (the caller checks :func:`is_finished` first)."""
+    """A finished run folder's files; :class:`DamagedRun` if one of them is cut, empty or malformed."""
+    try:
+        config = read_mapping(run_dir / "config.yaml")
+    except HarnessError as error:
+        raise DamagedRun(str(error)) from None
     return RunData(
         run_dir=run_dir,
         experiment=run_dir.parent.name,
         seed=int(run_dir.name.removeprefix("seed-")),
-        config=read_mapping(run_dir / "config.yaml"),
-        test=json.loads((run_dir / "test.json").read_text()),
-        episodes=pd.read_csv(run_dir / "episodes.csv"),
+        config=config,
+        test=_test(run_dir / "test.json"),
+        episodes=_episodes(run_dir / "episodes.csv"),
     )
 
 
-def finished_runs(runs_dir: Path) -> dict[str, list[RunData]]:
-    """Finished, tested runs under ``runs_dir/EXPERIMENT/seed-N``, by experiment, in seed order."""
+def finished_runs(runs_dir: Path) -> tuple[dict[str, list[RunData]], list[str]]:
+    """Finished, tested runs under ``runs_dir/EXPERIMENT/seed-N``, by experiment, in seed order, and
+    one line for each damaged run left out."""
     found: dict[str, list[RunData]] = {}
+    damaged: list[str] = []
     for run_dir in sorted(Path(runs_dir).glob("*/seed-*")):
-        if is_finished(run_dir):
-            found.setdefault(run_dir.parent.name, []).append(read_run(run_dir))
+        if not run_dir.name.removeprefix("seed-").isdigit() or not is_finished(run_dir):
+            continue
+        try:
+            run = read_run(run_dir)
+        except DamagedRun as error:
+            damaged.append(f"{run_dir} is damaged ({error}); left out")
+            continue
+        found.setdefault(run_dir.parent.name, []).append(run)
     for runs in found.values():
         runs.sort(key=lambda run: run.seed)
-    return found
+    return found, damaged
 
 
 def training_seconds(run_dir: Path) -> float | None:

@@ -51,7 +51,7 @@ def set_status(run_dir: Path, state: str, reason: str = "") -> None:
     write_atomic(Path(run_dir) / "status", text)
 
 
-def _running_elsewhere(run_dir: Path) -> bool:
+def running_elsewhere(run_dir: Path) -> bool:
     """True when the status names a live process on this host (a run in progress, not a killed one)."""
     fields = dict(f.split("=", 1) for f in (Path(run_dir) / "status").read_text().split()[1:] if "=" in f)
     if fields.get("host") != socket.gethostname() or not fields.get("pid", "").isdigit():
@@ -65,24 +65,49 @@ def _running_elsewhere(run_dir: Path) -> bool:
     return int(fields["pid"]) != os.getpid()
 
 
-def prepare_run_dir(run_dir: Path, force: bool = False) -> None:
-    """Make ``run_dir`` ready for a fresh run.
+def _ours(run_dir: Path) -> list[Path]:
+    """The files and folders a run writes, where they exist."""
+    names = [run_dir / name for name in (*ARTIFACTS, "status")]
+    return [p for p in names if p.exists()] + sorted(run_dir.glob(TENSORBOARD_GLOB))
 
-    A finished run is kept unless ``force``; a live run is never touched; a killed run (status still
-    ``running``, its process gone) or a failed one is cleared and restarted.
+
+def check_run_dir(run_dir: Path, force: bool = False) -> None:
+    """Refuse, before anything is written, a run folder the harness may not use.
+
+    A file; a folder of someone else's files (no ``status``) unless it is empty, or ``force`` is
+    given and none of its files has a name the run would write; a finished run unless ``force``; a
+    run that a live process is training.
     """
     run_dir = Path(run_dir)
+    if run_dir.exists() and not run_dir.is_dir():
+        raise HarnessError(f"{run_dir} is a file, not a folder; give --run-dir a folder")
     status = read_status(run_dir)
+    if status is None and run_dir.is_dir() and any(run_dir.iterdir()):
+        if not force:
+            raise HarnessError(
+                f"{run_dir} holds files the harness did not write; use a new or empty folder "
+                "(or --force to add a run beside them)"
+            )
+        if clash := _ours(run_dir):
+            raise HarnessError(f"{clash[0]} was not written by the harness; move it away first")
     if status == "done" and not force:
         raise HarnessError(f"{run_dir} already holds a finished run; pass --force to train it again")
-    if status == "running" and _running_elsewhere(run_dir):
+    if status == "running" and running_elsewhere(run_dir):
         raise HarnessError(f"{run_dir} is being trained by another live process; wait for it or stop it")
+
+
+def prepare_run_dir(run_dir: Path, force: bool = False) -> None:
+    """Make ``run_dir`` ready for a fresh run (after :func:`check_run_dir`'s refusals).
+
+    A killed run (status still ``running``, its process gone), a failed one, or a finished one with
+    ``force`` is cleared: only the files a run writes are removed, nothing else in the folder.
+    """
+    run_dir = Path(run_dir)
+    check_run_dir(run_dir, force)
+    ours = read_status(run_dir) is not None
     run_dir.mkdir(parents=True, exist_ok=True)
-    for name in ARTIFACTS:
-        path = run_dir / name
+    for path in _ours(run_dir) if ours else []:
         if path.is_dir():
             shutil.rmtree(path)
-        elif path.exists():
+        else:
             path.unlink()
-    for path in run_dir.glob(TENSORBOARD_GLOB):
-        path.unlink()

@@ -6,8 +6,11 @@ then resolves the defaults into a typed :class:`~harness.config.Experiment`.
 
 from __future__ import annotations
 
+import collections.abc
 import math
 import re
+import types
+import typing
 from collections.abc import Callable, Mapping
 from typing import Any, TypeGuard
 
@@ -148,6 +151,55 @@ UNIT = frozenset(
 NON_NEGATIVE = frozenset({"learning_starts", "ent_coef", "vf_coef"})
 NULLABLE = frozenset({"max_grad_norm", "target_kl", "exploration_decay"})  # null: no clipping, no stop...
 SCHEDULED = frozenset({"learning_rate", "clip_range"})
+
+
+def matches(value: Any, hint: Any) -> bool:
+    """Does a YAML value fit a class's type annotation? Unknown kinds of annotation pass.
+
+    Numbers must be finite; a callable (SB3's Schedule) is spelled ``lin_<start>``; a class is never
+    data, so ``type[...]`` matches nothing.
+    """
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if hint is Any:
+        return True
+    if origin in (typing.Union, types.UnionType):
+        return any(matches(value, arg) for arg in args)
+    if origin is typing.Literal:
+        return value in args
+    simple: dict[Any, Callable[[Any], bool]] = {
+        type(None): lambda v: v is None,
+        bool: lambda v: isinstance(v, bool),
+        int: is_int,
+        float: is_number,
+        str: lambda v: isinstance(v, str),
+    }
+    if hint in simple:
+        return simple[hint](value)
+    if origin in (dict, Mapping, collections.abc.Mapping) or hint is dict:
+        return isinstance(value, dict)
+    if origin in (tuple, list) or hint in (tuple, list):
+        if not isinstance(value, (list, tuple)):
+            return False
+        if origin is tuple and args and Ellipsis not in args:
+            return len(value) == len(args) and all(map(matches, value, args))
+        return True
+    if origin is type:
+        return False
+    if origin is collections.abc.Callable:
+        return isinstance(value, str) and bool(SCHEDULE.match(value))
+    return True
+
+
+def _describe(hint: Any) -> str:
+    if isinstance(hint, type):
+        return "an integer" if hint is int else hint.__name__
+    return str(hint).replace("typing.", "").replace("collections.abc.Callable[[float], float]", "lin_<start>")
+
+
+def check_algo_type(source: str, key: str, value: Any, hint: Any) -> None:
+    """One algo value against the class's annotation of that keyword (if it has one)."""
+    if hint is not None and not matches(value, hint):
+        raise HarnessError(f"{source}: algo.{key} must be {_describe(hint)}, got {value!r}")
 
 
 def check_algo_value(source: str, key: str, value: Any, default: Any) -> None:

@@ -1,15 +1,70 @@
-"""Optuna storages: a journal file on one machine, or an RDB URL (PostgreSQL) with heartbeats."""
+"""Optuna storages: a journal file on one machine, or an RDB URL (PostgreSQL) with heartbeats.
+
+Storage URLs may carry a password. It is never printed, logged or stored: :func:`redact` is the
+only form that reaches output, and error messages have it scrubbed. ``postgresql://`` (which
+SQLAlchemy 2 maps to psycopg 3) is served by psycopg2 when psycopg 3 is not installed.
+"""
 
 from __future__ import annotations
 
+import importlib.util
 import time
 from pathlib import Path
 
 import optuna
 from optuna.storages import JournalStorage, RDBStorage, RetryHeartbeatStaleTrialCallback
 from optuna.storages.journal import JournalFileBackend
+from sqlalchemy.engine import make_url
+from sqlalchemy.exc import ArgumentError
 
 from harness.errors import HarnessError
+
+DRIVERS = {"postgresql+psycopg": "psycopg", "postgresql+psycopg2": "psycopg2", "mysql+pymysql": "pymysql"}
+
+
+def is_journal(url: str | None) -> bool:
+    return url is None or url.endswith(".log")
+
+
+def redact(url: str) -> str:
+    """``url`` with any password shown as ***."""
+    if is_journal(url):
+        return url
+    try:
+        return make_url(url).render_as_string(hide_password=True)
+    except ArgumentError:
+        return "<a storage URL that does not parse>"
+
+
+def _password(url: str) -> str | None:
+    try:
+        return None if is_journal(url) else make_url(url).password
+    except ArgumentError:
+        return None
+
+
+def scrub(text: str, url: str) -> str:
+    """``text`` with the URL's password, if any, replaced by ***."""
+    password = _password(url)
+    return text.replace(str(password), "***") if password else text
+
+
+def normalize(url: str) -> str:
+    """``postgresql://`` served by psycopg2 where psycopg 3 is missing; one clear error per bad URL."""
+    try:
+        parsed = make_url(url)
+    except ArgumentError:
+        raise HarnessError(
+            "--storage is not a URL SQLAlchemy can parse (dialect+driver://user@host/db)"
+        ) from None
+    if parsed.drivername == "postgresql" and importlib.util.find_spec("psycopg") is None:
+        parsed = parsed.set(drivername="postgresql+psycopg2")
+    module = DRIVERS.get(parsed.drivername)
+    if module and importlib.util.find_spec(module) is None:
+        raise HarnessError(
+            f"the storage driver {module} for {parsed.drivername}:// is not installed: pip install {module}"
+        )
+    return parsed.render_as_string(hide_password=False)
 
 
 def _rdb_storage(url: str, heartbeat: int, grace: int) -> RDBStorage:
@@ -33,11 +88,13 @@ def _rdb_storage(url: str, heartbeat: int, grace: int) -> RDBStorage:
 
 def open_storage(url: str | None, study_dir: Path, heartbeat: int, grace: int) -> optuna.storages.BaseStorage:
     """The journal file under ``study_dir`` by default, else an RDB URL with heartbeats."""
+    if url is None or is_journal(url):
+        study_dir.mkdir(parents=True, exist_ok=True)
+        return JournalStorage(JournalFileBackend(url or str(study_dir / "journal.log")))
+    full = normalize(url)
     try:
-        if url is None or url.endswith(".log"):
-            study_dir.mkdir(parents=True, exist_ok=True)
-            return JournalStorage(JournalFileBackend(url or str(study_dir / "journal.log")))
-        return _rdb_storage(url, heartbeat, grace)
+        return _rdb_storage(full, heartbeat, grace)
     except Exception as error:  # sqlalchemy and driver errors: a bad or unreachable URL
-        reason = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
-        raise HarnessError(f"cannot open storage {url}: {reason}") from None
+        text = str(error).strip()
+        reason = text.splitlines()[0] if text else type(error).__name__
+        raise HarnessError(scrub(f"cannot open storage {redact(url)}: {reason}", url)) from None

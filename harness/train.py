@@ -14,14 +14,14 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 
 from custom_policies.memory import keep_freed_memory
 from harness.budget import EpisodeProgressBar, budget_callbacks
-from harness.build import build_model
+from harness.build import build_model, check_device, check_replay_memory
 from harness.callbacks import EpisodeLogger, EpochLogger, VecEpisodeStates
 from harness.config import Experiment, dump_run_config, load_experiment
 from harness.envs import make_vec_env
 from harness.episodes import MAX_TRAIN_SEED
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.methods import get_method
-from harness.rundir import default_run_dir, prepare_run_dir, set_status, write_atomic
+from harness.rundir import check_run_dir, default_run_dir, prepare_run_dir, set_status, write_atomic
 
 
 def train(
@@ -39,15 +39,18 @@ def train(
         raise HarnessError(
             f"--seed must be in 0..{MAX_TRAIN_SEED} (higher seeds are the test episodes'), got {seed}"
         )
+    check_device(device)
     run_dir = Path(run_dir)
+    check_run_dir(run_dir, force=force)  # every refusal comes before anything is written
+    if config.pixels:
+        keep_freed_memory()  # frame batches: reuse freed heap blocks instead of page-faulting fresh mmaps
+    env = VecEpisodeStates(make_vec_env(config, seed))
+    check_replay_memory(config, env.observation_space)
+    model = build_model(config, env, seed, device=device)
     prepare_run_dir(run_dir, force=force)
     write_atomic(run_dir / "config.yaml", dump_run_config(config, seed))
     set_status(run_dir, "running")
-    if config.pixels:
-        keep_freed_memory()  # frame batches: reuse freed heap blocks instead of page-faulting fresh mmaps
     try:
-        env = VecEpisodeStates(make_vec_env(config, seed))
-        model = build_model(config, env, seed, device=device)
         model.set_logger(configure(str(run_dir), ["tensorboard"]))
         total, stops = budget_callbacks(config)
         hooks = [*stops, *callbacks, EpisodeLogger(run_dir, get_method(config.method), env)]
@@ -85,14 +88,20 @@ def main(argv: list[str] | None = None) -> int:
         metavar="KEY=VALUE",
         help="override a config key, e.g. --set algo.learning_rate=1e-3 (repeatable)",
     )
-    parser.add_argument("--force", action="store_true", help="overwrite a finished run in the run folder")
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="train again over a finished run, or beside other files in a non-empty folder",
+    )
     parser.add_argument("--no-test", action="store_true", help="skip the test episodes after training")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     parser.add_argument("--device", default="cpu", help="torch device: cpu (default), cuda or auto")
     parser.add_argument("--threads", type=int, help="torch CPU threads (default: torch's choice)")
     args = parser.parse_args(argv)
     config = load_experiment(args.experiment, args.overrides)
-    if args.threads:
+    if args.threads is not None:
+        if args.threads < 1:
+            raise HarnessError(f"--threads must be at least 1, got {args.threads}")
         th.set_num_threads(args.threads)
     run_dir = args.run_dir or default_run_dir(config.name, args.seed)
     start = time.perf_counter()

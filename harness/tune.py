@@ -26,7 +26,7 @@ from tqdm.auto import tqdm
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.pool import Event, Task, run_tasks, threads_per_worker
 from harness.rundir import RUNS_DIR
-from harness.storage import open_storage
+from harness.storage import open_storage, redact
 from harness.study import StudyDef, load_study, run_trial
 from harness.study_outputs import FINISHED, write_outputs
 
@@ -157,7 +157,7 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
     study = optuna.create_study(
         study_name=settings.name, storage=settings.storage_handle(), direction="maximize", load_if_exists=True
     )
-    where = settings.storage or settings.study_dir / "journal.log"
+    where = redact(settings.storage) if settings.storage else settings.study_dir / "journal.log"
     done = finished_count(study)
     print(f"study {settings.name}: {done} of {settings.trials} trials finished; storage {where}")
     start = time.perf_counter()

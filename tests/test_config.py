@@ -88,7 +88,7 @@ def test_every_accepted_key_is_written_with_its_effective_value(tmp_path):
     assert set(written["algo"]) == set(METHODS["dqn"].algo_defaults())
     assert written["algo"]["target_mode"] == "online"  # derived from the method
     assert written["algo"]["tau"] == 1.0 and written["algo"]["target_update_interval"] == 10000
-    assert written["algo"]["loss"] == "mse" and written["algo"]["max_grad_norm"] is None
+    assert written["algo"]["loss"] == "keras_mse" and written["algo"]["max_grad_norm"] is None
     assert written["policy"]["dueling"] is False and written["policy"]["extractor"] == "flatten"
     assert written["env"]["n_envs"] == 1 and written["test"]["episodes"] == 2
     assert written["group"] == "paper" and written["seed"] == 0

@@ -41,10 +41,9 @@ def loss_and_accuracy_by_hand(model: PaperDQN, seed: int, mode: str) -> tuple[fl
     with th.no_grad():
         q_values = model.q_net(data.observations)
     actions = data.actions.flatten().long()
-    chosen = q_values[th.arange(len(actions)), actions]
-    loss = float(((chosen - targets) ** 2).mean())
     target_vector = q_values.clone()
     target_vector[th.arange(len(actions)), actions] = targets
+    loss = float(((target_vector - q_values) ** 2).mean())  # Keras's MSE over the target vector
     accuracy = float((target_vector.argmax(dim=1) == q_values.argmax(dim=1)).float().mean())
     return loss, accuracy
 
@@ -102,20 +101,24 @@ def test_double_differs_from_vanilla_where_networks_disagree(small_dqn):
     assert bool((double[disagree & live] < vanilla[disagree & live]).all())
 
 
-def test_loss_is_mse_not_huber(small_dqn):
+def test_loss_is_kerass_target_vector_mse_not_huber(small_dqn):
+    """The paper's loss is Keras's MSE over the 2-wide target vector: half the squared TD error."""
     model = small_dqn("dqn-initial")
     fill_buffer(model)
-    expected_mse, _ = loss_and_accuracy_by_hand(model, seed=11, mode="online")
+    expected, _ = loss_and_accuracy_by_hand(model, seed=11, mode="online")
     np.random.seed(11)
     data = model.replay_buffer.sample(model.batch_size)
     with th.no_grad():
         chosen = model.q_net(data.observations).gather(1, data.actions.long()).flatten()
-    huber = float(th.nn.functional.smooth_l1_loss(chosen, hand_targets(model, data, "online")))
+    targets = hand_targets(model, data, "online")
+    squared = float(((chosen - targets) ** 2).mean())
+    huber = float(th.nn.functional.smooth_l1_loss(chosen, targets))
     np.random.seed(11)
     model.train(gradient_steps=1, batch_size=model.batch_size)
     logged = model.logger.name_to_value["train/loss"]
-    assert logged == pytest.approx(expected_mse, rel=1e-5)
-    assert abs(logged - huber) > 0.1 * expected_mse
+    assert logged == pytest.approx(expected, rel=1e-5)
+    assert logged == pytest.approx(squared / 2, rel=1e-5)  # the untaken action's entry adds 0 of 2
+    assert abs(logged - huber) > 0.1 * expected
 
 
 def test_no_gradient_clipping(small_dqn):
@@ -129,7 +132,7 @@ def test_no_gradient_clipping(small_dqn):
     data = model.replay_buffer.sample(model.batch_size)
     q = model.q_net(data.observations).gather(1, data.actions.long())
     targets = hand_targets(model, data, "online").reshape(-1, 1)
-    th.nn.functional.mse_loss(q, targets).backward()
+    (th.nn.functional.mse_loss(q, targets) / 2).backward()  # keras_mse: half the squared TD error
     grads = [p.grad.detach().clone() for p in model.q_net.parameters()]
     model.policy.optimizer.zero_grad()
     np.random.seed(5)

@@ -116,7 +116,7 @@ def test_override_reaches_the_same_keys():
         ("algo.target_mode=online", "algo.target_mode is decided by method ddqn .*use method: dqn"),
         ("nonsense", "expected section.key=value"),
         ("env.id=Pong-v5", "env.id must be CartPole-v1"),
-        ("algo.learning_rate=.inf", "algo.learning_rate must be a positive number"),
+        ("algo.learning_rate=.inf", "algo.learning_rate must be float | lin_<start>, got inf"),
     ],
 )
 def test_override_validation(override, message):

@@ -199,3 +199,17 @@ def test_eval_stop_ends_training_at_the_first_evaluation_reaching_the_score(tmp_
     assert int(episodes[-1]["timesteps"]) <= 300  # any policy scores >= 5: stopped at the first evaluation
     with pytest.raises(HarnessError, match="budget.eval_stop must be"):
         load_experiment("ddqn-initial", ["budget.eval_stop={every: 300}"])
+
+
+def test_a_folder_of_the_users_files_is_refused_and_force_adds_a_run_beside_them(tmp_path):
+    run_dir = tmp_path / "mine"
+    run_dir.mkdir()
+    (run_dir / "notes.txt").write_text("mine")
+    config = load_experiment("dqn-initial", [*FAST, "budget.episodes=3"])
+    with pytest.raises(HarnessError, match="holds files the harness did not write"):
+        train(config, 0, run_dir, progress_bar=False)
+    assert sorted(p.name for p in run_dir.iterdir()) == ["notes.txt"]
+    train(config, 0, run_dir, force=True, progress_bar=False)
+    assert read_status(run_dir) == "done" and (run_dir / "notes.txt").read_text() == "mine"
+    train(config, 0, run_dir, force=True, progress_bar=False)  # now a run folder: --force retrains it
+    assert (run_dir / "notes.txt").read_text() == "mine"

@@ -253,3 +253,15 @@ def test_run_study_as_a_library_call(tmp_path, monkeypatch):
     assert (tmp_path / "runs" / "studies" / "tiny-study" / "best.yaml").is_file()
     with pytest.raises(HarnessError, match="--trials, --jobs and --seeds-per-trial"):
         TuneSettings(TINY, trials=0)
+
+
+def test_the_storage_password_never_reaches_output_or_files(tmp_path, postgres_url):
+    """The README's plain postgresql:// form, with a password (the test server trusts loopback)."""
+    password = "Pw-that-must-never-show-9731"
+    url = postgres_url.replace("postgresql+psycopg2://harness@", f"postgresql://harness:{password}@")
+    result = tune(TINY, "--storage", url, "--study-name", "secret", "--trials", "2", cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert "postgresql://harness:***@" in result.stdout
+    assert password not in result.stdout + result.stderr
+    files = [p for p in tmp_path.rglob("*") if p.is_file()]
+    assert files and not [p for p in files if password.encode() in p.read_bytes()]

@@ -20,7 +20,7 @@ from custom_policies.precision import resolve_precision
 
 TargetMode = Literal["online", "target", "double"]
 TARGET_MODES: tuple[str, ...] = ("online", "target", "double")
-LOSSES: tuple[str, ...] = ("mse", "huber")
+LOSSES: tuple[str, ...] = ("keras_mse", "mse", "huber")
 
 
 def keras_accuracy(q_values: th.Tensor, actions: th.Tensor, targets: th.Tensor) -> th.Tensor:
@@ -43,7 +43,9 @@ class PaperDQN(ReportsStepMetrics, DQN):
 
     :param target_mode: ``online``: Y = r + g max_a Q(s', a), no target network (the paper's DQN);
         ``target``: SB3's Y = r + g max_a Q'(s', a); ``double``: Y = r + g Q'(s', argmax_a Q(s', a)).
-    :param loss: ``mse`` (the paper) or ``huber`` (SB3's smooth L1).
+    :param loss: ``keras_mse`` (the paper: Keras's MSE between the prediction and the target vector,
+        i.e. mean (Q(s,a) - y)^2 / n_actions, as ``model.fit(state, target_vector)`` computes it),
+        ``mse`` (mean (Q(s,a) - y)^2) or ``huber`` (SB3's smooth L1).
     :param max_grad_norm: gradient-norm clip, or None for no clipping (the paper).
     :param exploration_decay: if set, epsilon = max(final, initial * decay ** n_gradient_steps),
         the paper's multiplicative decay; if None, SB3's linear schedule.
@@ -229,7 +231,12 @@ class PaperDQN(ReportsStepMetrics, DQN):
             actions = data.actions.long()
             targets = data.rewards + (1 - data.dones) * discounts * next_values.reshape(-1, 1)
             chosen = q_values.gather(1, actions)
-            loss = F.mse_loss(chosen, targets) if self.loss == "mse" else F.smooth_l1_loss(chosen, targets)
+            if self.loss == "keras_mse":  # untaken actions' entries equal the prediction: zero gradient
+                loss = F.mse_loss(q_values, q_values.detach().scatter(1, actions, targets))
+            elif self.loss == "mse":
+                loss = F.mse_loss(chosen, targets)
+            else:
+                loss = F.smooth_l1_loss(chosen, targets)
             with th.no_grad():
                 accuracy = keras_accuracy(q_values, actions, targets)
             self.policy.optimizer.zero_grad()

@@ -23,7 +23,7 @@ algo:
   batch_size: 32
   train_freq: 1
   gradient_steps: 1
-  loss: mse
+  loss: keras_mse            # Keras MSE on the 2-wide target vector: mean (Q(s,a) - y)^2 / 2
   max_grad_norm: null
   exploration_initial_eps: 1.0
   exploration_final_eps: 0.01
