@@ -51,6 +51,16 @@ EPOCH_COLUMNS = (
     "wall_s",
 )
 VALUE_BATCH = 64
+PAPER_METRICS = ("score", "reward", "loss", "accuracy", "q_value")  # the paper's figures 2-11
+# TensorBoard's custom-scalars layout: the paper's five metrics per episode, and per env step beside
+# SB3's own rollout/ curves.
+LAYOUT = {
+    "paper, per episode": {m: ["Multiline", [f"paper/{m}"]] for m in PAPER_METRICS},
+    "paper, per env step": {
+        m: ["Multiline", [f"paper_steps/{m}", *(["rollout/ep_len_mean"] if m == "score" else [])]]
+        for m in PAPER_METRICS
+    },
+}
 
 
 class VecEpisodeStates(VecEnvWrapper):
@@ -135,6 +145,7 @@ class _CsvScalars(BaseCallback):
                 value = row.get(column)
                 if value is not None and math.isfinite(value):
                     self._tensorboard.add_scalar(f"paper/{column}", value, row[self.index])
+                    self._tensorboard.add_scalar(f"paper_steps/{column}", value, row["timesteps"])
 
     def _on_step(self) -> bool:
         return True
@@ -171,6 +182,8 @@ class EpisodeLogger(_CsvScalars):
     def _on_training_start(self) -> None:
         super()._on_training_start()
         self._episodes = 0
+        if self._tensorboard is not None:
+            self._tensorboard.add_custom_scalars(LAYOUT)
 
     def _on_step(self) -> bool:
         for index, done in enumerate(self.locals["dones"]):

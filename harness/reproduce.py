@@ -17,12 +17,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pandas as pd
-from tqdm.auto import tqdm
 
 from harness.build import check_device
 from harness.config import Experiment, list_experiments, load_experiment
 from harness.errors import ArgumentParser, HarnessError, run_cli
-from harness.pool import Event, Task, run_tasks
+from harness.pool import Task, run_tasks
+from harness.progress import Budget, MatrixProgress
 from harness.rundata import training_seconds
 from harness.rundir import is_finished, read_status
 
@@ -44,6 +44,7 @@ class Job:
     video: bool = False
     device: str = "cpu"
     estimate_s: float = FALLBACK_ESTIMATE_S
+    budget: Budget = field(default_factory=lambda: Budget("episodes", 0))
 
     @property
     def key(self) -> str:
@@ -120,9 +121,15 @@ def matrix(settings: ReproduceSettings) -> list[Job]:
             continue
         overrides = quick_overrides(config) if settings.quick else ()
         estimate = QUICK_ESTIMATE_S if settings.quick else config.estimate_s or FALLBACK_ESTIMATE_S
+        budget = load_experiment(name, overrides).budget if overrides else config.budget
+        counted = (
+            Budget("episodes", budget.episodes)
+            if budget.episodes
+            else Budget("timesteps", budget.timesteps or 0)
+        )
         for seed in range(settings.pixel_seeds if config.pixels else settings.seeds):
             run_dir = settings.runs / name / f"seed-{seed}"
-            jobs.append(Job(name, seed, run_dir, overrides, seed == 0, settings.device, estimate))
+            jobs.append(Job(name, seed, run_dir, overrides, seed == 0, settings.device, estimate, counted))
     return jobs
 
 
@@ -151,26 +158,19 @@ def run_job(job: Job) -> None:
 
 def run_jobs(jobs: list[Job], workers: int, estimates: dict[str, float], progress: bool = True) -> list[str]:
     """Run ``jobs`` (longest first) on ``workers`` processes with one progress bar; returns failures."""
-    running: set[str] = set()
-    failures: list[str] = []
-    bar = tqdm(total=len(jobs), unit="run", dynamic_ncols=True, disable=not progress)
-
-    def on_event(event: Event) -> None:
-        if event.kind == "start":
-            running.add(event.key)
-        else:
-            running.discard(event.key)
-            bar.update(1)
-            if event.kind != "done":
-                failures.append(f"{event.key}: {event.detail or event.kind}")
-        bar.set_postfix_str(", ".join(sorted(running))[:60])
-
     ordered = sorted(jobs, key=lambda job: -estimates[job.key])  # a shorter tail
+    bar = MatrixProgress(
+        [job.key for job in ordered],
+        {job.key: job.run_dir for job in jobs},
+        {job.key: job.budget for job in jobs},
+        estimates,
+        enabled=progress,
+    )
     try:
-        run_tasks([Task(job.key, run_job, (job,)) for job in ordered], workers, on_event)
+        run_tasks([Task(job.key, run_job, (job,)) for job in ordered], workers, bar.on_event, bar.tick)
     finally:
         bar.close()
-    return failures
+    return bar.failures
 
 
 def run(settings: ReproduceSettings) -> Outcome:
@@ -190,7 +190,7 @@ def run(settings: ReproduceSettings) -> Outcome:
     start = time.perf_counter()
     failures = run_jobs(todo, workers, estimates, settings.progress) if todo else []
     wall = time.perf_counter() - start
-    print(f"runs finished in {wall / 60:.1f} min", flush=True)
+    print(f"runs finished in {wall / 60:.1f} min (estimated {eta / 60:.1f} min at the start)", flush=True)
     return Outcome(jobs, len(jobs) - len(todo), failures, wall, report(settings.runs, settings.results))
 
 

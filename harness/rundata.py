@@ -106,13 +106,25 @@ def finished_runs(runs_dir: Path) -> tuple[dict[str, list[RunData]], list[str]]:
     return found, damaged
 
 
-def training_seconds(run_dir: Path) -> float | None:
-    """The training wall time of a run: ``wall_s`` of the last row of episodes.csv, if any."""
+def last_episode(run_dir: Path) -> dict[str, str] | None:
+    """The last complete row of a run's episodes.csv (columns by name), or None.
+
+    A row cut mid-write, or the header alone, gives None or the row before; ValueError if the file
+    is not text.
+    """
     path = Path(run_dir) / "episodes.csv"
     if not path.is_file():
         return None
     last = None
     with open(path, newline="") as handle:
-        for last in csv.DictReader(handle):  # noqa: B007 - the last row is the one wanted
-            pass
-    return float(last["wall_s"]) if last and last.get("wall_s") else None
+        for row in csv.DictReader(handle):
+            needed = (row.get("episode"), row.get("timesteps"), row.get("wall_s"))
+            if None not in row.values() and "" not in needed:
+                last = row
+    return last
+
+
+def training_seconds(run_dir: Path) -> float | None:
+    """The training wall time of a run: ``wall_s`` of the last row of episodes.csv, if any."""
+    last = last_episode(run_dir)
+    return float(last["wall_s"]) if last else None

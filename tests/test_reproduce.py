@@ -15,6 +15,8 @@ import pandas as pd
 import pytest
 
 from harness.config import list_experiments, load_experiment
+from harness.pool import Event
+from harness.progress import Budget, MatrixProgress
 from harness.report import iqm, mean_ci
 from harness.reproduce import ReproduceSettings, estimate_s, matrix, quick_overrides
 from harness.rundir import read_status
@@ -212,3 +214,30 @@ def test_report_and_reproduce_have_help():
     for module in ("harness.reproduce", "harness.report"):
         result = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True, text=True)
         assert result.returncode == 0 and "usage:" in result.stdout
+
+
+def test_progress_counts_finished_runs_whole_and_running_ones_by_their_budget_share(tmp_path):
+    first, second = tmp_path / "first", tmp_path / "second"
+    first.mkdir()
+    second.mkdir()
+    (second / "episodes.csv").write_text("episode,timesteps,score,wall_s\n1,20,20,0.1\n2,50,30,0.2\n3,7")
+    progress = MatrixProgress(
+        ["first", "second"],
+        {"first": first, "second": second},
+        {"first": Budget("episodes", 10), "second": Budget("timesteps", 200)},
+        {"first": 30.0, "second": 100.0},
+        enabled=False,
+    )
+    progress.on_event(Event("start", "first"))
+    progress.on_event(Event("start", "second"))
+    assert progress.work_done() == 100.0 * 50 / 200  # the cut last row is not counted
+    (first / "episodes.csv").write_text("episode,timesteps,score,wall_s\n1,20,20,0.1\n2,50,30,0.2\n")
+    assert progress.work_done() == 30.0 * 2 / 10 + 25.0
+    progress.on_event(Event("done", "first"))
+    assert progress.work_done() == 30.0 + 25.0
+    progress.on_event(Event("failed", "second", "ValueError: boom"))
+    assert progress.work_done() == 130.0 and progress.failures == ["second: ValueError: boom"]
+    assert progress.finished == 2
+    assert matrix(ReproduceSettings(seeds=1, only=("ppo", "dqn-initial"), quick=True))[1].budget == Budget(
+        "episodes", 25
+    )

@@ -109,9 +109,23 @@ def test_tensorboard_has_the_paper_tags(tmp_path):
 
     config = load_experiment("ddqn-initial", [*FAST, "budget.episodes=40", "algo.learning_starts=200"])
     run_dir = train(config, 0, tmp_path / "run", progress_bar=False)
-    tags = set(EventAccumulator(str(run_dir)).Reload().Tags()["scalars"])
+    events = EventAccumulator(str(run_dir)).Reload()
+    tags = set(events.Tags()["scalars"])
     assert {f"paper/{t}" for t in ("score", "reward", "loss", "accuracy", "q_value", "epsilon")} <= tags
+    assert {f"paper_steps/{t}" for t in ("score", "reward", "loss", "accuracy", "q_value")} <= tags
     assert "train/loss" in tags and "rollout/exploration_rate" in tags
+    episodes = rows(run_dir / "episodes.csv")
+    by_step = events.Scalars("paper_steps/score")
+    assert [e.step for e in by_step] == [int(r["timesteps"]) for r in episodes]  # env steps, as rollout/*
+    assert [e.value for e in by_step] == [float(r["score"]) for r in episodes]
+    from tensorboard.plugins.custom_scalar import layout_pb2
+
+    layout = layout_pb2.Layout()
+    layout.ParseFromString(events.Tensors("custom_scalars__config__")[0].tensor_proto.string_val[0])
+    charts = {c.title: list(c.multiline.tag) for cat in layout.category for c in cat.chart}
+    assert [cat.title for cat in layout.category] == ["paper, per episode", "paper, per env step"]
+    assert set(charts) == {"score", "reward", "loss", "accuracy", "q_value"}
+    assert charts["score"] == ["paper_steps/score", "rollout/ep_len_mean"]
 
 
 def dead_pid() -> int:
