@@ -123,6 +123,11 @@ class PeriodicEval(BaseCallback):
         if self.final and not self.stopped and self.num_timesteps > last:
             self._evaluate()
 
+    def to_csv(self) -> str:
+        """The results as ``evaluations.csv``: timesteps, wall_s (evaluations left out), mean."""
+        rows = [f"{r['timesteps']:.0f},{r['wall_s']:.3f},{r['mean']:.2f}" for r in self.results]
+        return "\n".join(["timesteps,wall_s,mean", *rows]) + "\n"
+
     def first_reaching(self, score: float) -> dict[str, float] | None:
         """The first evaluation whose mean reached ``score``, if any."""
         return next((r for r in self.results if r["mean"] >= score), None)

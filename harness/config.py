@@ -75,6 +75,7 @@ class Experiment:
     group: str = "custom"
     estimate_s: float | None = None  # seconds per run on the 2-core reference machine
     provenance: Mapping[str, Any] | None = None
+    baselines: tuple[str, ...] = ()  # rows the report's probability of improvement compares this one with
 
     @property
     def pixels(self) -> bool:
@@ -95,6 +96,7 @@ class Experiment:
             "algo": copy.deepcopy(dict(self.algo)),
             "budget": {**vars(self.budget), "eval_stop": None if stop is None else vars(stop).copy()},
             "test": {"episodes": self.test_episodes},
+            "baselines": list(self.baselines),
         }
         if self.provenance is not None:
             data["provenance"] = copy.deepcopy(dict(self.provenance))
@@ -118,6 +120,7 @@ class Experiment:
             group=str(data.get("group", "custom")),
             estimate_s=data.get("estimate_s"),
             provenance=data.get("provenance"),
+            baselines=tuple(data.get("baselines") or ()),
         )
 
 
@@ -212,6 +215,7 @@ def validate(raw: Mapping[str, Any], source: str, name: str) -> Experiment:
         group=raw.get("group", "custom"),
         estimate_s=raw.get("estimate_s"),
         provenance=copy.deepcopy(raw.get("provenance")),
+        baselines=tuple(raw.get("baselines") or ()),
     )
 
 

@@ -62,7 +62,7 @@ class MatrixProgress:
             unit="s",
             dynamic_ncols=True,
             disable=not enabled,
-            bar_format="{l_bar}{bar}| {postfix} [{elapsed}<{remaining}]",
+            bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} s of work{postfix} [{elapsed}<{remaining}]",
         )
         self._show()
 

@@ -11,11 +11,11 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.rundata import RunData, finished_runs
 from harness.rundir import RUNS_DIR, write_atomic
+from harness.stats import iqm, mean_ci
 
 RESULTS_DIR = Path("results")
 CURVES = ("loss", "score", "q_value", "reward", "accuracy")  # the paper's figures 2-11
@@ -36,28 +36,6 @@ SUMMARY_COLUMNS = (
     "reached_500",
     "wall_s",
 )
-
-
-def mean_ci(scores: np.ndarray[Any, Any], confidence: float = 0.95) -> tuple[float, float]:
-    """Percentile bootstrap CI of the mean over seeds (scipy; with one task, the stratified bootstrap)."""
-    if len(scores) < 2:
-        return float("nan"), float("nan")
-    if np.all(scores == scores[0]):
-        return float(scores[0]), float(scores[0])
-    result = stats.bootstrap(
-        (scores,),
-        np.mean,
-        confidence_level=confidence,
-        n_resamples=10_000,
-        method="percentile",
-        rng=np.random.default_rng(0),
-    )
-    return float(result.confidence_interval.low), float(result.confidence_interval.high)
-
-
-def iqm(scores: np.ndarray[Any, Any]) -> float:
-    """Interquartile mean: the mean of the middle 50% (scipy's 25% trimmed mean)."""
-    return float(stats.trim_mean(scores, 0.25))
 
 
 def first_500(episodes: pd.DataFrame) -> tuple[int, int, float] | None:
@@ -124,13 +102,64 @@ def _fmt(value: Any, digits: int = 1) -> str:
     return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
 
 
-def results_markdown(summary: pd.DataFrame, found: dict[str, list[RunData]], results_dir: Path) -> str:
+def _counts(found: dict[str, list[RunData]]) -> tuple[str, str]:
+    """The test episodes per run and the seeds per experiment, as the run folders say."""
+    runs = [run for group in found.values() for run in group]
+    episodes = sorted({int(run.test.get("episodes", len(run.test["scores"]))) for run in runs})
+    seeds = sorted({len(group) for group in found.values()})
+    seed_text = f"{seeds[0]} to {seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
+    return " or ".join(str(n) for n in episodes), seed_text
+
+
+CAPTIONS = {
+    "overlay_curves": "Training score of each method family on shared axes, against env steps and wall "
+    "seconds: mean over seeds, 95% bootstrap band in [0, 500], the paper's score dashed.",
+    "aggregate": "Test score over seeds ({episodes} greedy episodes a run): mean and IQM with 95% bootstrap "
+    "CIs, the paper's single run as a cross; right: probability of improvement of each tuned row over its "
+    "baselines.",
+    "performance_profile": "Share of all test episodes ({episodes} a run, {seeds} seeds) scoring at least "
+    "tau: the further right a line stays high, the better.",
+    "curve": "The paper's {metric} figure: per training episode, mean over seeds with a 95% bootstrap band "
+    "clipped to the metric's range, one panel per experiment in the table's order{extra}.",
+}
+EXTRA = {"score": "; the paper's score dashed", "loss": "; PPO rows: policy and value loss per update"}
+
+
+def write_figures(found: dict[str, list[RunData]], figures: Path) -> list[tuple[str, str]]:
+    """Every figure as a PNG with its plotted data as a CSV beside it; returns (file, caption) pairs."""
+    from harness.figures import learning_curves, performance_profile  # matplotlib only when reporting
+    from harness.overlays import aggregate, overlay_curves
+
+    figures.mkdir(parents=True, exist_ok=True)
+    episodes, seeds = _counts(found)
+    captions = []
+    for stem, draw in (
+        ("overlay_curves", overlay_curves),
+        ("aggregate", aggregate),
+        ("performance_profile", performance_profile),
+    ):
+        write_atomic(figures / f"{stem}.csv", draw(found, figures / f"{stem}.png").to_csv(index=False))
+        captions.append((f"{stem}.png", CAPTIONS[stem].format(episodes=episodes, seeds=seeds)))
+    for metric in CURVES:
+        table = learning_curves(found, metric, figures / f"{metric}.png")
+        write_atomic(figures / f"{metric}.csv", table.to_csv(index=False))
+        captions.append(
+            (f"{metric}.png", CAPTIONS["curve"].format(metric=metric, extra=EXTRA.get(metric, "")))
+        )
+    return captions
+
+
+def results_markdown(
+    summary: pd.DataFrame, found: dict[str, list[RunData]], results_dir: Path, figures: list[tuple[str, str]]
+) -> str:
+    episodes, seeds = _counts(found)
     lines = [
         "# Results",
         "",
-        "Test score: mean over seeds of each run's 100 greedy test episodes; CI: 95% percentile bootstrap "
-        "over seeds; IQM: interquartile mean over seeds. To 500: the first training episode scoring 500 "
-        "(mean over the seeds that reached it).",
+        f"Test score: mean over seeds of each run's {episodes} greedy test episodes ({seeds} seeds an "
+        "experiment, as the run folders hold); CI: 95% percentile bootstrap over seeds; IQM: interquartile "
+        "mean over seeds. To 500: the first training episode scoring 500 (mean over the seeds that "
+        "reached it).",
         "",
         "| experiment | paper | ours (mean) | 95% CI | IQM | seeds at 500 | per-seed | episodes to 500 "
         "| timesteps to 500 | wall s to 500 | wall s/run | video |",
@@ -148,14 +177,15 @@ def results_markdown(summary: pd.DataFrame, found: dict[str, list[RunData]], res
             f"| {_fmt(row['timesteps_to_500'], 0)} | {_fmt(row['wall_s_to_500'], 1)} | {row['wall_s']:.0f} "
             f"| {video} |"
         )
-    lines += [
-        "",
-        "Figures: "
-        + ", ".join(f"[{p.stem}](figures/{p.name})" for p in sorted((results_dir / "figures").glob("*.png"))),
-        "",
-        "Package versions of this report's environment: [versions.txt](versions.txt).",
-        "",
-    ]
+    lines += ["", "## Figures", ""]
+    for name, caption in figures:
+        lines += [
+            f"![{name}](figures/{name})",
+            "",
+            f"{caption} Data: [figures/{name[:-4]}.csv](figures/{name[:-4]}.csv).",
+            "",
+        ]
+    lines += ["Package versions of this report's environment: [versions.txt](versions.txt).", ""]
     return "\n".join(lines)
 
 
@@ -164,8 +194,6 @@ def report(runs_dir: Path = RUNS_DIR, results_dir: Path = RESULTS_DIR, warn: boo
 
     A damaged run folder is left out with a one-line warning on stderr (``warn``).
     """
-    from harness.figures import learning_curves, performance_profile  # matplotlib only when reporting
-
     runs_dir, results_dir = Path(runs_dir), Path(results_dir)
     if not runs_dir.is_dir():
         raise HarnessError(f"{runs_dir} does not exist; train something first (make reproduce)")
@@ -183,13 +211,10 @@ def report(runs_dir: Path = RUNS_DIR, results_dir: Path = RESULTS_DIR, warn: boo
     summary["_paper"] = summary["paper_score"].isna()
     summary = summary.sort_values(["_paper", "experiment"]).drop(columns="_paper").reset_index(drop=True)
     found = {name: found[name] for name in summary["experiment"]}  # figure panels in the table's order
-    (results_dir / "figures").mkdir(parents=True, exist_ok=True)
-    for metric in CURVES:
-        learning_curves(found, metric, results_dir / "figures" / f"{metric}.png")
-    performance_profile(found, results_dir / "figures" / "performance_profile.png")
+    figures = write_figures(found, results_dir / "figures")
     write_atomic(results_dir / "summary.csv", summary.to_csv(index=False))
     write_atomic(results_dir / "versions.txt", versions_text())
-    write_atomic(results_dir / "RESULTS.md", results_markdown(summary, found, results_dir))
+    write_atomic(results_dir / "RESULTS.md", results_markdown(summary, found, results_dir, figures))
     for line in damaged if warn else []:
         sys.stderr.write(f"warning: {line}\n")
     return summary

@@ -26,7 +26,7 @@ from harness.progress import Budget, MatrixProgress
 from harness.rundata import training_seconds
 from harness.rundir import is_finished, read_status
 
-MATRIX_GROUPS = ("paper", "comparison", "tuned")
+MATRIX_GROUPS = ("paper", "comparison", "zoo", "tuned")
 FALLBACK_ESTIMATE_S = 120.0  # an experiment without estimate_s and without finished runs
 QUICK_ESTIMATE_S = 6.0
 TEST_S = 5.0  # the 100 test episodes, added to a finished run's training time

@@ -29,6 +29,8 @@ class RunData:
     config: dict[str, Any]
     test: dict[str, Any]
     episodes: pd.DataFrame
+    epochs: pd.DataFrame | None = None  # on-policy updates (epochs.csv), if any
+    evaluations: pd.DataFrame | None = None  # periodic greedy evaluations (evaluations.csv), if any
 
     @property
     def method(self) -> str:
@@ -59,6 +61,16 @@ def _episodes(path: Path) -> pd.DataFrame:
     return episodes
 
 
+def _optional_csv(path: Path) -> pd.DataFrame | None:
+    """A CSV a run may have (epochs.csv, evaluations.csv); a damaged one is DamagedRun too."""
+    if not path.is_file():
+        return None
+    try:
+        return pd.read_csv(path)
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as error:
+        raise DamagedRun(f"{path.name} unreadable: {str(error).splitlines()[0]}") from None
+
+
 def _test(path: Path) -> dict[str, Any]:
     try:
         test = json.loads(path.read_text())
@@ -84,6 +96,8 @@ def read_run(run_dir: Path) -> RunData:
         config=config,
         test=_test(run_dir / "test.json"),
         episodes=_episodes(run_dir / "episodes.csv"),
+        epochs=_optional_csv(run_dir / "epochs.csv"),
+        evaluations=_optional_csv(run_dir / "evaluations.csv"),
     )
 
 

@@ -11,7 +11,15 @@ from harness.errors import HarnessError
 
 RUNS_DIR = Path("runs")
 # What a training run writes; a restart removes exactly these and nothing else.
-ARTIFACTS = ("config.yaml", "episodes.csv", "epochs.csv", "model.zip", "test.json", "videos")
+ARTIFACTS = (
+    "config.yaml",
+    "episodes.csv",
+    "epochs.csv",
+    "evaluations.csv",
+    "model.zip",
+    "test.json",
+    "videos",
+)
 TENSORBOARD_GLOB = "events.out.tfevents.*"
 
 

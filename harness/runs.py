@@ -19,9 +19,9 @@ import numpy as np
 import pandas as pd
 
 from harness.errors import ArgumentParser, HarnessError, run_cli
-from harness.report import mean_ci
 from harness.rundata import last_episode
 from harness.rundir import RUNS_DIR, read_status, running_elsewhere
+from harness.stats import mean_ci
 
 COLUMNS = ("experiment", "seed", "status", "episodes", "timesteps", "test_mean", "wall_s", "run_dir")
 STATUSES = ("done", "trained", "running", "killed", "failed", "damaged")

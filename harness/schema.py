@@ -29,11 +29,13 @@ SECTIONS = (
     "budget",
     "test",
     "provenance",
+    "baselines",
 )
 REQUIRED = ("description", "method", "env", "algo", "budget")
 OBSERVATIONS = ("state", "pixels")
-# paper: the paper's experiments; comparison: SB3/zoo rows; tuned: from a study; custom: the user's.
-GROUPS = ("paper", "comparison", "tuned", "custom")
+# paper: the paper's experiments; comparison: SB3 rows and pixel agents; zoo: rl-zoo3's tuned
+# settings; tuned: from a study; custom: the user's own (not in make reproduce).
+GROUPS = ("paper", "comparison", "zoo", "tuned", "custom")
 SCHEDULE = re.compile(r"^lin_(\d+(?:\.\d*)?(?:[eE][-+]?\d+)?)$")
 
 
@@ -68,6 +70,10 @@ TOP_LEVEL: dict[str, Rule] = {
     "group": (lambda v: v in GROUPS, f"one of {_names(GROUPS)}"),
     "estimate_s": (lambda v: v is None or (is_number(v) and v > 0), "a positive number of seconds"),
     "provenance": (lambda v: v is None or isinstance(v, dict), "a mapping"),
+    "baselines": (
+        lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v),
+        "a list of experiment names (the report compares this row with them)",
+    ),
 }
 
 # Shape checks of the non-algo sections: key -> (test, what is allowed).

@@ -54,6 +54,7 @@ def write_outputs(study: optuna.Study, study_def: StudyDef, study_dir: Path) -> 
     config["description"] = f"{study_def.method} tuned: study {study.study_name}, trial {best.number}"
     config["paper_score"] = None
     config["group"] = "tuned"
+    config["baselines"] = [study_def.base]
     config["provenance"] = {
         "study": study.study_name,
         "trial": best.number,

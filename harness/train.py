@@ -13,7 +13,7 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 
 from custom_policies.memory import keep_freed_memory
-from harness.budget import EpisodeProgressBar, budget_callbacks
+from harness.budget import EpisodeProgressBar, PeriodicEval, budget_callbacks
 from harness.build import build_model, check_device, check_replay_memory
 from harness.callbacks import EpisodeLogger, EpochLogger, VecEpisodeStates
 from harness.config import Experiment, dump_run_config, load_experiment
@@ -61,6 +61,9 @@ def train(
             hooks.append(EpisodeProgressBar(episodes))
         model.learn(total, callback=CallbackList(hooks), progress_bar=progress_bar and not episodes)
         model.save(run_dir / "model.zip")
+        evaluations = next((h for h in hooks if isinstance(h, PeriodicEval) and h.results), None)
+        if evaluations is not None:
+            write_atomic(run_dir / "evaluations.csv", evaluations.to_csv())
         model.logger.close()
         env.close()
     except KeyboardInterrupt:

@@ -17,9 +17,9 @@ import pytest
 from harness.config import list_experiments, load_experiment
 from harness.pool import Event
 from harness.progress import Budget, MatrixProgress
-from harness.report import iqm, mean_ci
 from harness.reproduce import ReproduceSettings, estimate_s, matrix, quick_overrides
 from harness.rundir import read_status
+from harness.stats import iqm, mean_ci
 
 COMMAND = ["--quick", "--only", "dqn-initial", "ppo", "--seeds", "2", "--jobs", "1"]
 RUNS = [f"{exp}/seed-{seed}" for exp in ("dqn-initial", "ppo") for seed in (0, 1)]
@@ -165,8 +165,9 @@ def test_matrix_is_the_grouped_experiments_times_their_seeds(tmp_path):
     settings = ReproduceSettings(seeds=3, pixel_seeds=2, runs_dir=tmp_path)
     jobs = matrix(settings)
     groups = {name: load_experiment(name) for name in list_experiments()}
-    state = [n for n, c in groups.items() if c.group in ("paper", "comparison", "tuned") and not c.pixels]
-    pixel = [n for n, c in groups.items() if c.group in ("paper", "comparison", "tuned") and c.pixels]
+    grouped = ("paper", "comparison", "zoo", "tuned")
+    state = [n for n, c in groups.items() if c.group in grouped and not c.pixels]
+    pixel = [n for n, c in groups.items() if c.group in grouped and c.pixels]
     assert sorted(pixel) == ["cnn-dqn", "cnn-dqn-stack", "cnn-ppo"]
     assert len(state) == 15
     assert len(jobs) == 15 * 3 + 3 * 2

@@ -4,6 +4,7 @@ description: 'ddqn tuned: study ddqn, trial 17'
 method: ddqn                # Double DQN: Y = r + gamma * Q'(s', argmax_a Q(s', a)) (target_mode double)
 paper_score: null
 group: tuned
+baselines: [ddqn-v2, dqn-zoo]       # the study's base row and the zoo row: the report's probability of improvement
 estimate_s: 70          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1

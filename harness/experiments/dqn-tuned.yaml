@@ -4,6 +4,7 @@ description: 'dqn tuned: study dqn, trial 16'
 method: dqn                 # no target network: Y = r + gamma * max_a Q(s', a) (target_mode online)
 paper_score: null
 group: tuned
+baselines: [dqn-v2, dqn-zoo]       # the study's base row and the zoo row: the report's probability of improvement
 estimate_s: 30          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1

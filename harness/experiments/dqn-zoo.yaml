@@ -3,7 +3,7 @@
 description: rl-zoo3's tuned SB3 DQN (5e4 steps, [256, 256], train_freq 256, 128 gradient steps)
 method: sb3-dqn
 paper_score: null
-group: comparison
+group: zoo
 estimate_s: 80          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1

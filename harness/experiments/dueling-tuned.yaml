@@ -4,6 +4,7 @@ description: 'dueling-ddqn tuned: study dueling-ddqn, trial 15'
 method: dueling-ddqn        # Double DQN targets, Q = V + A - mean(A) (target_mode double, dueling)
 paper_score: null
 group: tuned
+baselines: [dueling-initial, dqn-zoo]       # the study's base row and the zoo row: the report's probability of improvement
 estimate_s: 50          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1

@@ -4,6 +4,7 @@ description: 'ppo tuned: study ppo, trial 1'
 method: ppo
 paper_score: null
 group: tuned
+baselines: [ppo, ppo-zoo]       # the study's base row and the zoo row: the report's probability of improvement
 estimate_s: 20          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1

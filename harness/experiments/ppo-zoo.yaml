@@ -4,7 +4,7 @@
 description: rl-zoo3's tuned SB3 PPO (8 envs, 1e5 steps, n_steps 32, lin_0.001)
 method: sb3-ppo
 paper_score: null
-group: comparison
+group: zoo
 estimate_s: 40          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1

@@ -3,7 +3,7 @@
 description: rl-zoo3's tuned sb3-contrib QR-DQN (5e4 steps, [256, 256], 10 quantiles)
 method: qrdqn
 paper_score: null
-group: comparison
+group: zoo
 estimate_s: 90          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1

@@ -3,7 +3,7 @@
 description: rl-zoo3's tuned sb3-contrib TRPO (2 envs, 1e5 steps, n_steps 512, 20 critic updates)
 method: trpo
 paper_score: null
-group: comparison
+group: zoo
 estimate_s: 60          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1
