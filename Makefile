@@ -1,5 +1,6 @@
 # The verbs users type. Each one creates .venv on first use: torch's CPU build first, then the exact
-# versions in requirements.lock (LOCK= resolves afresh from pyproject.toml), then the package.
+# versions in requirements.lock (LOCK= resolves afresh from pyproject.toml), then the package with
+# its dev and cluster extras (Ray, for the cluster tests; the harness itself runs without it).
 VENV ?= .venv
 PY := $(VENV)/bin/python
 TORCH ?= torch==2.13.0
@@ -13,7 +14,7 @@ $(VENV)/.installed: pyproject.toml $(wildcard $(LOCK))
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q "$(TORCH)"
-	$(if $(LOCK),$(PY) -m pip install -q -r $(LOCK) && $(PY) -m pip install -q --no-deps -e ".[dev]",$(PY) -m pip install -q -e ".[dev]")
+	$(if $(LOCK),$(PY) -m pip install -q -r $(LOCK) && $(PY) -m pip install -q --no-deps -e ".[dev,cluster]",$(PY) -m pip install -q -e ".[dev,cluster]")
 	touch $@
 
 install: $(VENV)/.installed

@@ -64,6 +64,8 @@ class ReproduceSettings:
     results_dir: Path | None = None
     device: str = "cpu"
     progress: bool = True
+    ray: str | None = None  # a Ray cluster address: each run a task there (harness.cluster)
+    ray_cpus: int = 1  # CPUs (torch threads) each run's task asks for on Ray
 
     def __post_init__(self) -> None:
         if self.seeds < 1 or self.pixel_seeds < 0 or self.jobs < 1:
@@ -156,8 +158,16 @@ def run_job(job: Job) -> None:
     evaluate(job.run_dir, video=job.video, device=job.device)
 
 
-def run_jobs(jobs: list[Job], workers: int, estimates: dict[str, float], progress: bool = True) -> list[str]:
-    """Run ``jobs`` (longest first) on ``workers`` processes with one progress bar; returns failures."""
+def run_jobs(
+    jobs: list[Job],
+    workers: int,
+    estimates: dict[str, float],
+    progress: bool = True,
+    ray: str | None = None,
+    ray_cpus: int = 1,
+) -> list[str]:
+    """Run ``jobs`` (longest first) on ``workers`` processes, or as tasks on the Ray cluster at ``ray``,
+    with one progress bar; returns the failures."""
     ordered = sorted(jobs, key=lambda job: -estimates[job.key])  # a shorter tail
     bar = MatrixProgress(
         [job.key for job in ordered],
@@ -167,7 +177,12 @@ def run_jobs(jobs: list[Job], workers: int, estimates: dict[str, float], progres
         enabled=progress,
     )
     try:
-        run_tasks([Task(job.key, run_job, (job,)) for job in ordered], workers, bar.on_event, bar.tick)
+        if ray is not None:
+            from harness.cluster import run_jobs_on_ray
+
+            run_jobs_on_ray(ordered, ray, bar.on_event, bar.tick, ray_cpus)
+        else:
+            run_tasks([Task(job.key, run_job, (job,)) for job in ordered], workers, bar.on_event, bar.tick)
     finally:
         bar.close()
     return bar.failures
@@ -177,6 +192,10 @@ def run(settings: ReproduceSettings) -> Outcome:
     """Train and test every missing run of the matrix, then write the report."""
     from harness.report import report
 
+    if settings.ray is not None:
+        from harness.cluster import connect
+
+        connect(settings.ray)  # a bad address or a missing Ray: one line, before anything runs
     jobs = matrix(settings)
     todo = [job for job in jobs if not is_finished(job.run_dir)]
     estimates = {job.key: estimate_s(job, settings.quick) for job in todo}
@@ -188,7 +207,9 @@ def run(settings: ReproduceSettings) -> Outcome:
         flush=True,
     )
     start = time.perf_counter()
-    failures = run_jobs(todo, workers, estimates, settings.progress) if todo else []
+    failures = (
+        run_jobs(todo, workers, estimates, settings.progress, settings.ray, settings.ray_cpus) if todo else []
+    )
     wall = time.perf_counter() - start
     print(f"runs finished in {wall / 60:.1f} min (estimated {eta / 60:.1f} min at the start)", flush=True)
     return Outcome(jobs, len(jobs) - len(todo), failures, wall, report(settings.runs, settings.results))
@@ -216,6 +237,15 @@ def parser() -> ArgumentParser:
         "--device", default="cpu", help="torch device: cpu (default), cuda, or auto (CUDA if present)"
     )
     parser.add_argument("--no-progress", dest="progress", action="store_false", help="hide the progress bar")
+    parser.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        help="run every job as a task on this Ray cluster (auto, HOST:PORT or ray://HOST:PORT; "
+        "pip install -e .[cluster])",
+    )
+    parser.add_argument(
+        "--ray-cpus", type=int, default=1, help="CPUs each run's Ray task asks for (default 1)"
+    )
     return parser
 
 

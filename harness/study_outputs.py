@@ -28,6 +28,7 @@ def write_outputs(study: optuna.Study, study_def: StudyDef, study_dir: Path) -> 
     import matplotlib.pyplot as plt
     from torch.utils.tensorboard import SummaryWriter
 
+    study_dir.mkdir(parents=True, exist_ok=True)  # on Ray the workers wrote their trial folders elsewhere
     write_atomic(study_dir / "trials.csv", study.trials_dataframe().to_csv(index=False))
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     with SummaryWriter(str(study_dir / "tensorboard")) as writer:

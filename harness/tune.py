@@ -49,6 +49,7 @@ class TuneSettings:
     grace: int = 30
     pruner: str = "median"
     progress: bool = True
+    ray: str | None = None  # a Ray cluster address: the --jobs workers run as tasks there
 
     def __post_init__(self) -> None:
         if self.trials < 1 or self.jobs < 1 or self.seeds_per_trial < 1:
@@ -82,6 +83,8 @@ def finished_count(study: optuna.Study) -> int:
 def _objective(study_def: StudyDef, trials_dir: Path, seeds: list[int]) -> Callable[[optuna.Trial], float]:
     def objective(trial: optuna.Trial) -> float:
         trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
+        if node := os.environ.get("HARNESS_RAY_NODE"):
+            trial.set_user_attr("node", node)
         try:
             return run_trial(study_def, trial, trials_dir, seeds)
         except CAUGHT as error:
@@ -122,7 +125,8 @@ def worker(settings: TuneSettings, index: int) -> None:
 
 
 def _workers(settings: TuneSettings, study: optuna.Study) -> list[str]:
-    """--jobs worker processes with a progress bar over the shared study; returns their failures."""
+    """--jobs workers (local processes, or Ray tasks with --ray) with a progress bar over the shared
+    study; returns their failures."""
     bar = tqdm(
         total=settings.trials, initial=finished_count(study), unit="trial", disable=not settings.progress
     )
@@ -141,7 +145,12 @@ def _workers(settings: TuneSettings, study: optuna.Study) -> list[str]:
 
     tasks = [Task(f"worker-{index}", worker, (settings, index)) for index in range(settings.jobs)]
     try:
-        run_tasks(tasks, settings.jobs, on_event, tick)
+        if settings.ray is not None:
+            from harness.cluster import tune_on_ray
+
+            failures += tune_on_ray(settings, settings.ray, tick)
+        else:
+            run_tasks(tasks, settings.jobs, on_event, tick)
         tick()
     finally:
         bar.close()
@@ -154,6 +163,10 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study_def = load_study(settings.method)
+    if settings.ray is not None:
+        from harness.cluster import check_cluster_storage
+
+        check_cluster_storage(settings.ray, settings.storage)  # before any storage is opened
     study = optuna.create_study(
         study_name=settings.name, storage=settings.storage_handle(), direction="maximize", load_if_exists=True
     )
@@ -162,7 +175,7 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
     print(f"study {settings.name}: {done} of {settings.trials} trials finished; storage {where}")
     start = time.perf_counter()
     failures: list[str] = []
-    if settings.jobs == 1:
+    if settings.jobs == 1 and settings.ray is None:
         torch.set_num_threads(threads_per_worker(1))
         worker(settings, 0)
     else:
@@ -200,6 +213,11 @@ def parser() -> ArgumentParser:
         help="median: MedianPruner on the periodic evaluations (default); none: no pruning",
     )
     parser.add_argument("--no-progress", dest="progress", action="store_false", help="hide the progress bar")
+    parser.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        help="run the --jobs workers as tasks on this Ray cluster (several nodes need a shared --storage)",
+    )
     return parser
 
 

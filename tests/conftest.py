@@ -5,6 +5,9 @@ from __future__ import annotations
 import os
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+# Ray on loopback only: the driver then connects to 127.0.0.1, not this machine's outward address
+# (read when ray is first imported, so it is set before any test imports it).
+os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
 
 import pytest
 import torch as th
@@ -36,3 +39,4 @@ def small_dqn():
 
 
 from tests.postgres import postgres_url  # noqa: E402, F401 - a session fixture for the tuning tests
+from tests.quick_run import uninterrupted  # noqa: E402, F401 - the local quick run others compare to

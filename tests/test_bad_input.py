@@ -141,10 +141,8 @@ def digest(root: Path) -> dict[str, str]:
     }
 
 
-@pytest.fixture(scope="module")
-def world(tmp_path_factory) -> dict[str, Path]:
+def make_world(root: Path) -> dict[str, Path]:
     """Real files: a finished run, its corrupted and payload copies, damaged runs, a user's folder."""
-    root = tmp_path_factory.mktemp("bad-input")
     paths = {name: root / name for name in ("runs", "user_dir", "missing", "damaged_runs")}
     config = load_experiment("dqn-initial", ["policy.net_arch=[16]", "budget.episodes=3", "test.episodes=2"])
     finished = train(config, 0, paths["runs"] / "dqn-initial" / "seed-0", progress_bar=False)
@@ -178,6 +176,15 @@ def world(tmp_path_factory) -> dict[str, Path]:
     return paths
 
 
+@pytest.fixture(scope="module")
+def world(tmp_path_factory) -> dict[str, Path]:
+    return make_world(tmp_path_factory.mktemp("bad-input"))
+
+
+def formatted(argv: list[str], world: dict[str, Path]) -> list[str]:
+    return [arg.format(**{k: str(v) for k, v in world.items()}) for arg in argv]
+
+
 def run(command: str, argv: list[str]) -> tuple[int, str, str]:
     """``python -m harness.COMMAND argv`` in this process, stdout and stderr as a terminal sees them."""
     module = importlib.import_module(MODULES[command])
@@ -197,7 +204,7 @@ def run(command: str, argv: list[str]) -> tuple[int, str, str]:
 )
 def test_bad_input_is_one_line_exit_2_and_touches_nothing(world, monkeypatch, command, argv, expected):
     monkeypatch.chdir(world["root"])
-    argv = [arg.format(**{k: str(v) for k, v in world.items()}) for arg in argv]
+    argv = formatted(argv, world)
     before = digest(world["root"])
     code, out, err = run(command, argv)
     assert code == 2, (out, err)
@@ -228,3 +235,18 @@ def test_a_damaged_run_is_named_and_left_out_of_the_report(world, tmp_path):
     assert summary["seeds"].tolist() == [1] and summary["mean"].notna().all()
     versions = (tmp_path / "results" / "versions.txt").read_text()
     assert versions.startswith("python ") and "stable_baselines3 2." in versions
+
+
+if __name__ == "__main__":  # python -m tests.test_bad_input: the table of cases, as a markdown table
+    import os
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = make_world(Path(tmp))
+        os.chdir(tmp)
+        print("| command | exit | stderr |\n| --- | --- | --- |")
+        for command, argv, _ in CASES:
+            code, _, err = run(command, formatted(argv, paths))
+            shown = " ".join(argv).replace("|", "\\|")
+            line = err.strip().replace(tmp, "...").replace("|", "\\|")
+            print(f"| {command} {shown} | {code} | {line} |")

@@ -129,3 +129,17 @@ def test_method_specific_keys_are_checked():
         load_experiment("ppo", ["policy.dueling=true"])
     with pytest.raises(HarnessError, match="unknown key algo.target_mode for method sb3-dqn"):
         load_experiment("dqn-zoo", ["algo.target_mode=double"])
+
+
+@pytest.mark.parametrize("experiment", list_experiments())
+def test_gymnasium_and_sb3_check_env_pass_with_defaults(experiment):
+    """Both checkers, defaults included: gymnasium's re-creates the env from env.spec (the wrappers
+    record their arguments) and renders in every mode the env declares."""
+    from gymnasium.utils.env_checker import check_env as gymnasium_check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    config = load_experiment(experiment)
+    gymnasium_check_env(make_env(config))
+    sb3_check_env(make_env(config))
+    rebuilt = make_env(config).spec.make()
+    assert type(rebuilt) is type(make_env(config))  # the same wrapper stack, outermost first

@@ -1,0 +1,181 @@
+"""Past one machine: ``make reproduce`` runs and tuning workers as Ray tasks (the ``[cluster]`` extra).
+
+Each (experiment, seed) run is one task asking for its CPUs (and a GPU where ``--device`` asks for
+one). It trains and tests in a scratch folder on whichever node runs it and returns the finished
+folder as a tar archive; the driver unpacks it beside the target and renames it into place, so a
+run folder under ``--runs-dir`` is complete or absent, whether or not the nodes share a filesystem.
+A task whose node dies is retried by Ray (``max_retries``); the retry trains the same seed again, so
+the table equals an uninterrupted run's. Tuning workers are tasks too, against a shared storage.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import os
+import shutil
+import tarfile
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING, Any
+
+from harness.errors import HarnessError
+from harness.pool import Event
+from harness.rundir import read_status, running_elsewhere
+
+if TYPE_CHECKING:
+    from harness.reproduce import Job
+    from harness.tune import TuneSettings
+
+RETRIES = 3  # a task is run again this many times when its worker or node dies
+SCRATCH_ENV = "HARNESS_RAY_SCRATCH"  # where tasks train (default: the node's temp folder)
+NODE_ENV = "HARNESS_RAY_NODE"  # set in tuning workers: the node, recorded in each trial's user_attrs
+
+
+def require_ray() -> ModuleType:
+    """The ray module, or one clear line saying what to install."""
+    try:
+        import ray
+    except ImportError:
+        raise HarnessError("--ray needs Ray: pip install -e '.[cluster]' (Ray 2.61)") from None
+    return ray
+
+
+def connect(address: str) -> ModuleType:
+    """Connect this process to the cluster at ``address`` (auto, HOST:PORT or ray://HOST:PORT)."""
+    ray = require_ray()
+    if not ray.is_initialized():
+        try:
+            ray.init(address=address, log_to_driver=False, logging_level="ERROR")
+        except (ConnectionError, ValueError, RuntimeError) as error:
+            reason = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+            raise HarnessError(f"cannot reach the Ray cluster at {address}: {reason}") from None
+    return ray
+
+
+def alive_nodes(ray: ModuleType) -> int:
+    return sum(1 for node in ray.nodes() if node.get("Alive"))
+
+
+def _archive(folder: Path) -> bytes:
+    buffer = io.BytesIO()
+    with tarfile.open(fileobj=buffer, mode="w:gz") as tar:
+        tar.add(folder, arcname=".")
+    return buffer.getvalue()
+
+
+def train_remotely(job: Job, threads: int) -> bytes:
+    """In a Ray task: train and test ``job`` in a scratch folder; return the finished folder, archived."""
+    import ray
+    import torch
+
+    from harness.reproduce import run_job
+
+    torch.set_num_threads(threads)
+    node = ray.get_runtime_context().get_node_id()
+    root = os.environ.get(SCRATCH_ENV) or None
+    scratch = Path(tempfile.mkdtemp(prefix=f"harness-{node[:12]}-", dir=root))
+    try:
+        run_dir = scratch / job.experiment / f"seed-{job.seed}"
+        run_job(dataclasses.replace(job, run_dir=run_dir))
+        return _archive(run_dir)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def install_run(archive: bytes, run_dir: Path) -> None:
+    """Unpack a finished run next to ``run_dir`` and rename it into place: never half a folder.
+
+    What was there before is a killed or failed run of ours (finished ones are never resubmitted).
+    """
+    run_dir.parent.mkdir(parents=True, exist_ok=True)
+    incoming = Path(tempfile.mkdtemp(prefix=f".{run_dir.name}.incoming-", dir=run_dir.parent))
+    with tarfile.open(fileobj=io.BytesIO(archive), mode="r:gz") as tar:
+        tar.extractall(incoming, filter="data")
+    if run_dir.exists():
+        shutil.rmtree(run_dir)
+    os.replace(incoming, run_dir)
+
+
+def _wait_all(
+    ray: ModuleType,
+    refs: dict[Any, str],
+    on_done: Callable[[str, Any], None],
+    on_error: Callable[[str, str], None],
+    tick: Callable[[], None],
+) -> None:
+    """Wait for every task, one completion at a time; Ctrl-C cancels those still pending."""
+    pending = list(refs)
+    try:
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1, timeout=1.0)
+            tick()
+            for ref in done:
+                try:
+                    on_done(refs[ref], ray.get(ref))
+                except ray.exceptions.RayError as error:
+                    text = str(error).strip().splitlines()
+                    on_error(refs[ref], text[-1] if text else type(error).__name__)
+    except KeyboardInterrupt:
+        for ref in pending:
+            ray.cancel(ref, force=True)
+        raise
+
+
+def run_jobs_on_ray(
+    jobs: list[Job], address: str, on_event: Callable[[Event], None], tick: Callable[[], None], threads: int
+) -> None:
+    """Every job as a Ray task (longest first, as ordered), each folder installed as it arrives."""
+    ray = connect(address)
+    busy = [job for job in jobs if read_status(job.run_dir) == "running" and running_elsewhere(job.run_dir)]
+    for job in busy:
+        on_event(Event("failed", job.key, "being trained by another live process"))
+    gpus = 1 if any(job.device.startswith("cuda") for job in jobs) else 0
+    remote = ray.remote(num_cpus=threads, num_gpus=gpus, max_retries=RETRIES)(train_remotely)
+    refs = {remote.remote(job, threads): job.key for job in jobs if job not in busy}
+    by_key = {job.key: job for job in jobs}
+
+    def done(key: str, archive: Any) -> None:
+        install_run(archive, by_key[key].run_dir)
+        on_event(Event("done", key))
+
+    _wait_all(ray, refs, done, lambda key, reason: on_event(Event("failed", key, reason)), tick)
+
+
+def tune_remotely(settings: TuneSettings, index: int) -> None:
+    """In a Ray task: one Optuna worker on the shared storage, one torch thread."""
+    import ray
+    import torch
+
+    from harness.tune import worker
+
+    torch.set_num_threads(1)
+    os.environ[NODE_ENV] = ray.get_runtime_context().get_node_id()
+    os.chdir(
+        tempfile.mkdtemp(prefix="harness-tune-", dir=os.environ.get(SCRATCH_ENV) or None)
+    )  # trial folders
+    worker(settings, index)
+
+
+def check_cluster_storage(address: str, storage: str | None) -> None:
+    """Connect; refuse a journal file when the cluster has more than one node."""
+    from harness.storage import is_journal
+
+    ray = connect(address)
+    if is_journal(storage) and (nodes := alive_nodes(ray)) > 1:
+        raise HarnessError(
+            f"a journal file is only safe on one machine and this Ray cluster has {nodes} nodes; "
+            "use --storage postgresql://..."
+        )
+
+
+def tune_on_ray(settings: TuneSettings, address: str, tick: Callable[[], None]) -> list[str]:
+    """``settings.jobs`` Optuna workers as Ray tasks on the shared storage."""
+    ray = connect(address)
+    remote = ray.remote(num_cpus=1, max_retries=RETRIES)(tune_remotely)
+    refs = {remote.remote(settings, index): f"worker-{index}" for index in range(settings.jobs)}
+    failures: list[str] = []
+    _wait_all(ray, refs, lambda key, _: None, lambda key, reason: failures.append(f"{key}: {reason}"), tick)
+    return failures

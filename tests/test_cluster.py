@@ -1,0 +1,149 @@
+"""A real multi-node Ray cluster on 127.0.0.1: reproduce and tuning workers as Ray tasks, a node
+killed mid-run, the journal refused on several nodes. Each test starts its own cluster and stops it."""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from pathlib import Path
+
+import optuna
+import pandas as pd
+import pytest
+import sqlalchemy
+from optuna.storages import RetryHeartbeatStaleTrialCallback
+from optuna.trial import TrialState
+
+from harness.cluster import SCRATCH_ENV
+from harness.errors import HarnessError
+from harness.reproduce import ReproduceSettings, main, run
+from harness.rundir import is_finished
+from harness.tune import TuneSettings, run_study
+from tests.quick_run import comparable
+
+ray = pytest.importorskip("ray")  # the [cluster] extra, which make test installs
+TINY = str(Path(__file__).parent / "data" / "tiny-study.yaml")
+
+
+@pytest.fixture
+def cluster(tmp_path, monkeypatch):
+    """A head node that runs nothing (the driver's) and two 1-CPU worker nodes, all on loopback."""
+    from ray.cluster_utils import Cluster
+
+    monkeypatch.setenv(SCRATCH_ENV, str(tmp_path / "scratch"))  # tasks train here, named by node
+    (tmp_path / "scratch").mkdir()
+    head = {"num_cpus": 0, "node_ip_address": "127.0.0.1", "include_dashboard": False}
+    cluster = Cluster(initialize_head=True, head_node_args=head, enable_token_auth=False)
+    try:
+        workers = [cluster.add_node(num_cpus=1, node_ip_address="127.0.0.1") for _ in range(2)]
+        yield cluster, workers
+    finally:
+        ray.shutdown()
+        cluster.shutdown()
+
+
+def quick_settings(base: Path, address: str) -> ReproduceSettings:
+    return ReproduceSettings(
+        seeds=2,
+        quick=True,
+        only=("dqn-initial", "ppo"),
+        jobs=1,
+        runs_dir=base / "runs",
+        results_dir=base / "results",
+        ray=address,
+        progress=False,
+    )
+
+
+def assert_complete(runs: Path) -> None:
+    folders = sorted(p for p in runs.glob("*/*") if p.is_dir())
+    assert [f"{p.parent.name}/{p.name}" for p in folders] == [
+        f"{e}/seed-{s}" for e in ("dqn-initial", "ppo") for s in (0, 1)
+    ]  # no half-installed .incoming folders left beside them
+    assert all(is_finished(p) and (p / "model.zip").is_file() for p in folders)
+    assert list((runs / "ppo" / "seed-0" / "videos").glob("*.mp4"))
+
+
+def test_reproduce_on_ray_gives_the_local_table(cluster, tmp_path, uninterrupted):
+    head, _ = cluster
+    outcome = run(quick_settings(tmp_path, head.address))
+    assert outcome.failures == []
+    assert_complete(tmp_path / "runs")
+    pd.testing.assert_frame_equal(comparable(tmp_path / "results"), comparable(uninterrupted / "results"))
+
+
+def test_a_node_killed_mid_run_is_retried_and_the_table_is_the_same(cluster, tmp_path, uninterrupted):
+    head, workers = cluster
+    outcomes: list = []
+    driver = threading.Thread(target=lambda: outcomes.append(run(quick_settings(tmp_path, head.address))))
+    driver.start()
+    deadline = time.time() + 300
+    while not (training := [p for p in (tmp_path / "scratch").glob("harness-*/*/seed-*/status")]):
+        assert driver.is_alive() and time.time() < deadline
+        time.sleep(0.05)
+    node = training[0].parents[2].name.split("-")[1]  # harness-<node id prefix>-<random>
+    victim = next(w for w in workers if w.node_id.startswith(node))
+    head.remove_node(victim, allow_graceful=False)
+    driver.join(timeout=600)
+    assert outcomes and outcomes[0].failures == []
+    assert_complete(tmp_path / "runs")
+    pd.testing.assert_frame_equal(comparable(tmp_path / "results"), comparable(uninterrupted / "results"))
+
+
+def test_tune_workers_on_ray_share_postgres_and_a_killed_nodes_trial_is_retried(
+    cluster, tmp_path, monkeypatch, postgres_url
+):
+    head, workers = cluster
+    monkeypatch.chdir(tmp_path)
+    settings = TuneSettings(
+        TINY, trials=4, jobs=2, storage=postgres_url, study_name="on-ray", heartbeat=1, grace=2,
+        progress=False, ray=head.address,
+    )  # fmt: skip
+    outcomes: list = []
+    driver = threading.Thread(target=lambda: outcomes.append(run_study(settings)))
+    driver.start()
+    deadline = time.time() + 300
+    running: list = []
+    while not running:
+        assert driver.is_alive() and time.time() < deadline
+        time.sleep(0.2)
+        try:
+            trials = optuna.load_study(study_name="on-ray", storage=postgres_url).get_trials(
+                states=(TrialState.RUNNING,)
+            )
+        except (KeyError, sqlalchemy.exc.IntegrityError):  # not created yet, or its tables are being made
+            continue
+        running = [t for t in trials if t.params and "node" in t.user_attrs]
+    time.sleep(1.5)  # a heartbeat is on record
+    victim = next(w for w in workers if w.node_id == running[0].user_attrs["node"])
+    head.remove_node(victim, allow_graceful=False)
+    driver.join(timeout=600)
+    assert outcomes and outcomes[0].finished >= 4
+    study = optuna.load_study(study_name="on-ray", storage=postgres_url)
+    killed = study.trials[running[0].number]
+    assert killed.state == TrialState.FAIL
+    retried = [
+        t for t in study.trials if RetryHeartbeatStaleTrialCallback.retried_trial_number(t) == killed.number
+    ]
+    assert retried and retried[0].params == killed.params
+
+
+def test_a_journal_file_is_refused_on_a_multi_node_cluster(cluster, tmp_path, monkeypatch):
+    head, _ = cluster
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(HarnessError, match="journal file is only safe on one machine .* 3 nodes"):
+        run_study(TuneSettings(TINY, trials=1, jobs=2, ray=head.address, progress=False))
+    assert not (tmp_path / "runs").exists()
+
+
+def test_without_ray_the_cli_says_what_to_install(monkeypatch, capsys, tmp_path):
+    monkeypatch.setitem(sys.modules, "ray", None)  # as if the extra were not installed
+    from harness.errors import run_cli
+
+    code = run_cli("python -m harness.reproduce", main, ["--ray", "auto", "--runs-dir", str(tmp_path / "r")])
+    assert code == 2
+    assert capsys.readouterr().err == (
+        "python -m harness.reproduce: error: --ray needs Ray: pip install -e '.[cluster]' (Ray 2.61)\n"
+    )
+    assert not (tmp_path / "r").exists()
