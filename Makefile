@@ -6,6 +6,9 @@ PY := $(VENV)/bin/python
 TORCH ?= torch==2.13.0
 LOCK ?= requirements.lock
 HOST ?= 127.0.0.1
+EXTRAS ?= dev,cluster
+INSTALL_LOCKED = $(PY) -m pip install -q -r $(LOCK) && $(PY) -m pip install -q --no-deps -e ".[$(EXTRAS)]"
+INSTALL_FREE = $(PY) -m pip install -q -e ".[$(EXTRAS)]"
 export SDL_VIDEODRIVER ?= dummy
 
 .PHONY: install lock test lint format postgres reproduce report tensorboard tune dashboard bench bench-pixels clean
@@ -14,7 +17,7 @@ $(VENV)/.installed: pyproject.toml $(wildcard $(LOCK))
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q "$(TORCH)"
-	$(if $(LOCK),$(PY) -m pip install -q -r $(LOCK) && $(PY) -m pip install -q --no-deps -e ".[dev,cluster]",$(PY) -m pip install -q -e ".[dev,cluster]")
+	$(if $(LOCK),$(INSTALL_LOCKED),$(INSTALL_FREE))
 	touch $@
 
 install: $(VENV)/.installed
