@@ -9,9 +9,11 @@ from __future__ import annotations
 
 import importlib.util
 import time
+import warnings
 from pathlib import Path
 
 import optuna
+from optuna.exceptions import ExperimentalWarning
 from optuna.storages import JournalStorage, RDBStorage, RetryHeartbeatStaleTrialCallback
 from optuna.storages.journal import JournalFileBackend
 from sqlalchemy.engine import make_url
@@ -71,13 +73,15 @@ def _rdb_storage(url: str, heartbeat: int, grace: int) -> RDBStorage:
     """RDBStorage with heartbeats; retried when another worker is creating the same tables right now."""
     for attempt in range(6):
         try:
-            return RDBStorage(
-                url,
-                heartbeat_interval=heartbeat,
-                grace_period=grace,
-                heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(max_retry=3),
-                engine_kwargs={"pool_pre_ping": True},
-            )
+            with warnings.catch_warnings():  # heartbeats are Optuna's "experimental" feature, used on purpose
+                warnings.simplefilter("ignore", ExperimentalWarning)
+                return RDBStorage(
+                    url,
+                    heartbeat_interval=heartbeat,
+                    grace_period=grace,
+                    heartbeat_stale_trial_callback=RetryHeartbeatStaleTrialCallback(max_retry=3),
+                    engine_kwargs={"pool_pre_ping": True},
+                )
         except Exception as error:
             racing = "duplicate key" in str(error) or "already exists" in str(error)
             if not racing or attempt == 5:
