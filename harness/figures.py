@@ -102,7 +102,9 @@ def learning_curves(found: dict[str, list[RunData]], metric: str, path: Path) ->
         if curves.notna().sum().sum() > 0:
             mean, low, high = _plot_band(axis, curves, style[name], RANGES[metric], metric)
             tables.append(band_rows(name, metric, curves.index, mean, low, high))
-        elif metric == "loss" and _epoch_curves(runs, "policy_loss") is not None:
+        elif metric == "loss" and any(
+            _epoch_curves(runs, c) is not None for c in ("policy_loss", "value_loss")
+        ):
             xlabel = "epoch (update)"
             for column, linestyle in (("policy_loss", "-"), ("value_loss", "--")):
                 data = _epoch_curves(runs, column)

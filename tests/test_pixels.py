@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -144,7 +145,11 @@ def test_precision_setting_resolves_per_device():
     cpu = th.device("cpu")
     assert resolve_precision("fp32", cpu) is None
     assert resolve_precision("bf16", cpu) is th.bfloat16
-    assert resolve_precision("auto", cpu) in (None, th.bfloat16)
+    # auto means bf16 exactly where the CPU has AMX tiles or AVX512-BF16: read from the kernel, not torch
+    flags = set(Path("/proc/cpuinfo").read_text().split()) if Path("/proc/cpuinfo").is_file() else set()
+    if flags:
+        expected = th.bfloat16 if flags & {"amx_tile", "avx512_bf16"} else None
+        assert resolve_precision("auto", cpu) is expected
     with pytest.raises(ValueError, match="precision must be one of"):
         resolve_precision("fp16", cpu)
 
