@@ -105,8 +105,6 @@ class Experiment:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], name: str) -> Experiment:
         """An experiment from :meth:`to_dict` output, values as written (missing ones: the defaults)."""
-        budget = dict(data.get("budget") or {})
-        stop = budget.pop("eval_stop", None)
         return cls(
             name=str(data.get("name", name)),
             description=str(data.get("description", "")),
@@ -114,7 +112,7 @@ class Experiment:
             env=EnvSpec(**(data.get("env") or {})),
             policy=dict(data.get("policy") or {}),
             algo=dict(data.get("algo") or {}),
-            budget=Budget(**budget, eval_stop=EvalStop(**stop) if stop else None),
+            budget=_budget(data.get("budget") or {}),
             test_episodes=int((data.get("test") or {}).get("episodes", 100)),
             paper_score=data.get("paper_score"),
             group=str(data.get("group", "custom")),
@@ -122,6 +120,14 @@ class Experiment:
             provenance=data.get("provenance"),
             baselines=tuple(data.get("baselines") or ()),
         )
+
+
+def _budget(section: Mapping[str, Any]) -> Budget:
+    """The budget section (an experiment's, or a config.yaml's) as a Budget."""
+    values = dict(section)
+    stop = values.pop("eval_stop", None)
+    eval_stop = EvalStop(int(stop["every"]), int(stop["episodes"]), stop["score"]) if stop else None
+    return Budget(**values, eval_stop=eval_stop)
 
 
 def _fixed(method: Method, section: str) -> dict[str, Any]:
@@ -194,22 +200,16 @@ def validate(raw: Mapping[str, Any], source: str, name: str) -> Experiment:
     method = get_method(raw["method"], source)
     _check_fixed(raw, method, source)
     env_given = raw.get("env") or {}
-    pixels = env_given.get("observation") == "pixels"
-    env = EnvSpec(**{"downsample": 2 if pixels else None, **env_given})
+    env = EnvSpec(**{"downsample": 2 if env_given.get("observation") == "pixels" else None, **env_given})
     algo = _resolve_algo(raw, method, source)
-    budget = dict(raw["budget"])
-    stop = budget.pop("eval_stop", None)
     return Experiment(
         name=name,
         description=raw["description"],
         method=raw["method"],
         env=env,
-        policy=_resolve_policy(raw, method, algo, pixels, source),
+        policy=_resolve_policy(raw, method, algo, env.pixels, source),
         algo=algo,
-        budget=Budget(
-            **budget,
-            eval_stop=EvalStop(int(stop["every"]), int(stop["episodes"]), stop["score"]) if stop else None,
-        ),
+        budget=_budget(raw["budget"]),
         test_episodes=(raw.get("test") or {}).get("episodes", 100),
         paper_score=raw.get("paper_score"),
         group=raw.get("group", "custom"),

@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from harness.rundata import RunData
+from harness.rundata import RunData, test_episodes_text
 from harness.stats import bootstrap_band
 
 LABELS = {
@@ -99,16 +99,15 @@ def learning_curves(found: dict[str, list[RunData]], metric: str, path: Path) ->
     for axis, name in zip(axes.flat, names, strict=False):
         runs = found[name]
         curves, xlabel = _episode_curves(runs, metric), "training episode"
+        on_policy = ("policy_loss", "value_loss") if metric == "loss" else ()
+        epochs = {column: _epoch_curves(runs, column) for column in on_policy}
         if curves.notna().sum().sum() > 0:
             mean, low, high = _plot_band(axis, curves, style[name], RANGES[metric], metric)
             tables.append(band_rows(name, metric, curves.index, mean, low, high))
-        elif metric == "loss" and any(
-            _epoch_curves(runs, c) is not None for c in ("policy_loss", "value_loss")
-        ):
+        elif any(data is not None for data in epochs.values()):
             xlabel = "epoch (update)"
             for column, linestyle in (("policy_loss", "-"), ("value_loss", "--")):
-                data = _epoch_curves(runs, column)
-                if data is not None:
+                if (data := epochs[column]) is not None:
                     own = {**style[name], "linestyle": linestyle}
                     mean, low, high = _plot_band(axis, data, own, RANGES[column], column.replace("_", " "))
                     tables.append(band_rows(name, column, data.index, mean, low, high))
@@ -140,9 +139,6 @@ def performance_profile(found: dict[str, list[RunData]], path: Path) -> pd.DataF
     style = styles(list(found))
     figure, axis = plt.subplots(figsize=(8, 5))
     tables = []
-    episodes = sorted(
-        {int(run.test.get("episodes", len(run.test["scores"]))) for r in found.values() for run in r}
-    )
     for name, runs in found.items():
         scores = np.concatenate([run.test["scores"] for run in runs])
         fraction = (scores[:, None] >= taus[None, :]).mean(axis=0)
@@ -150,8 +146,9 @@ def performance_profile(found: dict[str, list[RunData]], path: Path) -> pd.DataF
         tables.append(band_rows(name, "fraction", taus, fraction, fraction, fraction))
     axis.set_xlabel("test score tau")
     axis.set_ylabel("fraction of test episodes with score >= tau")
-    counts = " or ".join(str(n) for n in episodes)
-    axis.set_title(f"Performance profile ({counts} test episodes per seed; seeds in brackets)")
+    axis.set_title(
+        f"Performance profile ({test_episodes_text(found)} test episodes per seed; seeds in brackets)"
+    )
     axis.legend(fontsize=7, ncol=2)
     figure.tight_layout()
     figure.savefig(path, dpi=110)

@@ -4,7 +4,7 @@ An entry names the algorithm class and its policy, the keys the method decides i
 the effective policy defaults, and the value estimate logged as ``q_value``. The algo keys an
 experiment may set, and their defaults, are the class's own keyword arguments (read from its
 signature), so a run's config.yaml can show every value that took effect. The name tables below
-(activations, optimizers, extractors, inits, precisions) are the one list of each kind of name.
+(activations, optimizers, extractors, inits) are the one list of each kind of name.
 """
 
 from __future__ import annotations
@@ -30,7 +30,6 @@ from torch import nn
 from custom_policies import PaperCNN, PaperDQN, PaperPPO
 from custom_policies.initializers import INIT_SCHEMES
 from custom_policies.optimizers import ChunkedRMSprop
-from custom_policies.precision import PRECISIONS
 from harness.errors import HarnessError
 
 ACTIVATIONS: dict[str, type[nn.Module]] = {
@@ -51,7 +50,6 @@ EXTRACTORS: dict[str, type[BaseFeaturesExtractor]] = {
     "nature": NatureCNN,
 }
 INITS: tuple[str, ...] = INIT_SCHEMES
-PRECISION_NAMES: tuple[str, ...] = PRECISIONS
 
 # policy section key -> the SB3 policy keyword it sets
 POLICY_KEYWORDS: dict[str, str] = {

@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from harness.errors import ArgumentParser, HarnessError, run_cli
-from harness.rundata import RunData, finished_runs
+from harness.rundata import RunData, finished_runs, test_episodes_text
 from harness.rundir import RUNS_DIR, write_atomic
 from harness.stats import iqm, mean_ci
 
@@ -104,11 +104,9 @@ def _fmt(value: Any, digits: int = 1) -> str:
 
 def _counts(found: dict[str, list[RunData]]) -> tuple[str, str]:
     """The test episodes per run and the seeds per experiment, as the run folders say."""
-    runs = [run for group in found.values() for run in group]
-    episodes = sorted({int(run.test.get("episodes", len(run.test["scores"]))) for run in runs})
     seeds = sorted({len(group) for group in found.values()})
     seed_text = f"{seeds[0]} to {seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
-    return " or ".join(str(n) for n in episodes), seed_text
+    return test_episodes_text(found), seed_text
 
 
 CAPTIONS = {

@@ -71,7 +71,8 @@ def _optional_csv(path: Path) -> pd.DataFrame | None:
         raise DamagedRun(f"{path.name} unreadable: {str(error).splitlines()[0]}") from None
 
 
-def _test(path: Path) -> dict[str, Any]:
+def read_test(path: Path) -> dict[str, Any]:
+    """A run's test.json; :class:`DamagedRun` if it is unreadable or lacks its mean and scores."""
     try:
         test = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as error:
@@ -94,11 +95,27 @@ def read_run(run_dir: Path) -> RunData:
         experiment=run_dir.parent.name,
         seed=int(run_dir.name.removeprefix("seed-")),
         config=config,
-        test=_test(run_dir / "test.json"),
+        test=read_test(run_dir / "test.json"),
         episodes=_episodes(run_dir / "episodes.csv"),
         epochs=_optional_csv(run_dir / "epochs.csv"),
         evaluations=_optional_csv(run_dir / "evaluations.csv"),
     )
+
+
+def run_folders(runs_dir: Path) -> list[Path]:
+    """Every ``runs_dir/EXPERIMENT/seed-N`` folder, sorted by experiment and folder name."""
+    return sorted(
+        (p for p in Path(runs_dir).glob("*/seed-*") if p.is_dir() and p.name.removeprefix("seed-").isdigit()),
+        key=lambda p: (p.parent.name, p.name),
+    )
+
+
+def test_episodes_text(found: dict[str, list[RunData]]) -> str:
+    """The test episodes per run, as the test.json files say (``100``, or ``10 or 100``)."""
+    counts = {
+        int(run.test.get("episodes", len(run.test["scores"]))) for runs in found.values() for run in runs
+    }
+    return " or ".join(str(n) for n in sorted(counts))
 
 
 def finished_runs(runs_dir: Path) -> tuple[dict[str, list[RunData]], list[str]]:
@@ -106,8 +123,8 @@ def finished_runs(runs_dir: Path) -> tuple[dict[str, list[RunData]], list[str]]:
     one line for each damaged run left out."""
     found: dict[str, list[RunData]] = {}
     damaged: list[str] = []
-    for run_dir in sorted(Path(runs_dir).glob("*/seed-*")):
-        if not run_dir.name.removeprefix("seed-").isdigit() or not is_finished(run_dir):
+    for run_dir in run_folders(runs_dir):
+        if not is_finished(run_dir):
             continue
         try:
             run = read_run(run_dir)

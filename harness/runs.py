@@ -9,7 +9,6 @@ No torch import: it reads files only.
 
 from __future__ import annotations
 
-import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from harness.errors import ArgumentParser, HarnessError, run_cli
-from harness.rundata import last_episode
+from harness.rundata import DamagedRun, last_episode, read_test, run_folders
 from harness.rundir import RUNS_DIR, read_status, running_elsewhere
 from harness.stats import mean_ci
 
@@ -48,9 +47,10 @@ def run_row(run_dir: Path) -> RunRow:
     try:
         last = last_episode(run_dir)
         test_path = run_dir / "test.json"
-        test = json.loads(test_path.read_text()) if test_path.is_file() else None
-        test_mean = float(test["mean"]) if test is not None else None
-    except (ValueError, KeyError, TypeError, UnicodeDecodeError) as error:
+        test_mean = float(read_test(test_path)["mean"]) if test_path.is_file() else None
+    except DamagedRun as error:  # the report's rule for a damaged test.json
+        last, test_mean, state, detail = None, None, "damaged", str(error)
+    except (ValueError, UnicodeDecodeError) as error:  # episodes.csv that is not text
         last, test_mean, state, detail = None, None, "damaged", f"{type(error).__name__}: {error}"
     if state == "done" and test_mean is None:
         state = "trained"
@@ -75,11 +75,7 @@ def table(runs_dir: Path, experiment: str | None = None, status: str | None = No
     """Every ``runs_dir/EXPERIMENT/seed-N`` folder as a row, filtered by experiment and status."""
     if not Path(runs_dir).is_dir():
         raise HarnessError(f"{runs_dir} does not exist; train something first (make reproduce)")
-    rows = [
-        run_row(run_dir)
-        for run_dir in sorted(Path(runs_dir).glob("*/seed-*"), key=lambda p: (p.parent.name, p.name))
-        if run_dir.is_dir() and run_dir.name.removeprefix("seed-").isdigit()
-    ]
+    rows = [run_row(run_dir) for run_dir in run_folders(runs_dir)]
     rows = [r for r in rows if experiment in (None, r.experiment) and status in (None, r.status)]
     frame = pd.DataFrame([{c: getattr(r, c) for c in COLUMNS} for r in rows], columns=list(COLUMNS))
     return frame.sort_values(["experiment", "seed"]).reset_index(drop=True)
