@@ -6,9 +6,12 @@ The paper's CNN has 134M parameters and sees 120 x 300 frames; bf16 autocast use
 
 from __future__ import annotations
 
+from typing import Literal, get_args
+
 import torch as th
 
-PRECISIONS: tuple[str, ...] = ("fp32", "bf16", "auto")
+Precision = Literal["fp32", "bf16", "auto"]
+PRECISIONS: tuple[str, ...] = get_args(Precision)
 
 
 def _cpu_has_fast_bf16() -> bool:

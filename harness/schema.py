@@ -197,6 +197,8 @@ def matches(value: Any, hint: Any) -> bool:
 
 
 def _describe(hint: Any) -> str:
+    if typing.get_origin(hint) is typing.Literal:
+        return "one of " + ", ".join(map(str, typing.get_args(hint)))
     if isinstance(hint, type):
         return "an integer" if hint is int else hint.__name__
     return str(hint).replace("typing.", "").replace("collections.abc.Callable[[float], float]", "lin_<start>")

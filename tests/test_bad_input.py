@@ -61,6 +61,8 @@ CASES = [
     ("train", ["dqn-initial", "--set", "algo.exploration_decay=0"], "algo.exploration_decay must be"),
     ("train", ["dqn-initial", "--set", "algo.replay_buffer_kwargs=5"], "algo.replay_buffer_kwargs must be"),
     ("train", ["dqn-initial", "--set", "algo.target_mode=double"], "decided by method dqn"),
+    ("train", ["dqn-initial", "--set", "algo.loss=l1"], "algo.loss must be one of keras_mse, mse, huber"),
+    ("train", ["cnn-dqn", "--set", "algo.precision=fp16"], "algo.precision must be one of fp32, bf16, auto"),
     (
         "train",
         ["dqn-initial", "--set", "algo.buffer_size=100000000000", "--run-dir", "{root}/new"],

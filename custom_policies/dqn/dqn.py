@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, get_args
 
 import numpy as np
 import torch as th
@@ -16,11 +16,12 @@ from torch import nn
 
 from custom_policies.dqn.policies import PaperQNetwork, PaperQPolicy
 from custom_policies.metrics import ReportsStepMetrics, RunningMeans
-from custom_policies.precision import resolve_precision
+from custom_policies.precision import Precision, resolve_precision
 
 TargetMode = Literal["online", "target", "double"]
-TARGET_MODES: tuple[str, ...] = ("online", "target", "double")
-LOSSES: tuple[str, ...] = ("keras_mse", "mse", "huber")
+TARGET_MODES: tuple[str, ...] = get_args(TargetMode)
+Loss = Literal["keras_mse", "mse", "huber"]
+LOSSES: tuple[str, ...] = get_args(Loss)
 
 
 def keras_accuracy(q_values: th.Tensor, actions: th.Tensor, targets: th.Tensor) -> th.Tensor:
@@ -73,11 +74,11 @@ class PaperDQN(ReportsStepMetrics, DQN):
         env: Any,
         *,
         target_mode: TargetMode = "target",
-        loss: str = "huber",
+        loss: Loss = "huber",
         max_grad_norm: float | None = 10,
         exploration_decay: float | None = None,
         target_update_interval: int | Literal["episode"] = 10000,
-        precision: str = "fp32",
+        precision: Precision = "fp32",
         channels_last: bool = True,
         **kwargs: Any,
     ) -> None:
