@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 from harness.errors import HarnessError
 from harness.pool import Event
-from harness.rundir import read_status, running_elsewhere
+from harness.rundir import check_run_dir, prepare_run_dir
 
 if TYPE_CHECKING:
     from harness.reproduce import Job
@@ -88,15 +88,21 @@ def train_remotely(job: Job, threads: int) -> bytes:
 def install_run(archive: bytes, run_dir: Path) -> None:
     """Unpack a finished run next to ``run_dir`` and rename it into place: never half a folder.
 
-    What was there before is a killed or failed run of ours (finished ones are never resubmitted).
+    A new folder is renamed in whole. Into an existing one (a killed or failed run of ours, checked
+    by :func:`check_run_dir` before the task was sent), the run's files replace only the harness's
+    own, as a local restart does, and ``status`` comes last, so the folder never says done early.
     """
     run_dir.parent.mkdir(parents=True, exist_ok=True)
     incoming = Path(tempfile.mkdtemp(prefix=f".{run_dir.name}.incoming-", dir=run_dir.parent))
     with tarfile.open(fileobj=io.BytesIO(archive), mode="r:gz") as tar:
         tar.extractall(incoming, filter="data")
-    if run_dir.exists():
-        shutil.rmtree(run_dir)
-    os.replace(incoming, run_dir)
+    if not run_dir.exists():
+        os.replace(incoming, run_dir)
+        return
+    prepare_run_dir(run_dir)  # the harness's files go, anything else in the folder stays
+    for entry in sorted(incoming.iterdir(), key=lambda path: path.name == "status"):
+        os.replace(entry, run_dir / entry.name)
+    incoming.rmdir()
 
 
 def _wait_all(
@@ -129,16 +135,24 @@ def run_jobs_on_ray(
 ) -> None:
     """Every job as a Ray task (longest first, as ordered), each folder installed as it arrives."""
     ray = connect(address)
-    busy = [job for job in jobs if read_status(job.run_dir) == "running" and running_elsewhere(job.run_dir)]
-    for job in busy:
-        on_event(Event("failed", job.key, "being trained by another live process"))
+    sendable = []
+    for job in jobs:  # the local rules for a run folder: a file, someone's files, a live run refused
+        try:
+            check_run_dir(job.run_dir)
+            sendable.append(job)
+        except HarnessError as error:
+            on_event(Event("failed", job.key, str(error)))
     gpus = 1 if any(job.device.startswith("cuda") for job in jobs) else 0
     remote = ray.remote(num_cpus=threads, num_gpus=gpus, max_retries=RETRIES)(train_remotely)
-    refs = {remote.remote(job, threads): job.key for job in jobs if job not in busy}
+    refs = {remote.remote(job, threads): job.key for job in sendable}
     by_key = {job.key: job for job in jobs}
 
     def done(key: str, archive: Any) -> None:
-        install_run(archive, by_key[key].run_dir)
+        try:
+            install_run(archive, by_key[key].run_dir)
+        except HarnessError as error:  # its folder changed hands while the task ran
+            on_event(Event("failed", key, str(error)))
+            return
         on_event(Event("done", key))
 
     _wait_all(ray, refs, done, lambda key, reason: on_event(Event("failed", key, reason)), tick)

@@ -147,3 +147,24 @@ def test_without_ray_the_cli_says_what_to_install(monkeypatch, capsys, tmp_path)
         "python -m harness.reproduce: error: --ray needs Ray: pip install -e '.[cluster]' (Ray 2.61)\n"
     )
     assert not (tmp_path / "r").exists()
+
+
+def test_an_installed_run_replaces_only_the_harness_files_of_a_restarted_folder(tmp_path):
+    from harness.cluster import _archive, install_run
+
+    finished = tmp_path / "finished"
+    finished.mkdir()
+    (finished / "status").write_text("done\n")
+    (finished / "config.yaml").write_text("method: dqn\n")
+    target = tmp_path / "runs" / "dqn-initial" / "seed-0"
+    target.mkdir(parents=True)
+    (target / "status").write_text("failed: interrupted\n")  # a failed run of ours
+    (target / "episodes.csv").write_text("stale\n")
+    (target / "notes.txt").write_text("mine")
+    install_run(_archive(finished), target)
+    assert sorted(p.name for p in target.iterdir()) == ["config.yaml", "notes.txt", "status"]
+    assert (target / "status").read_text() == "done\n" and (target / "notes.txt").read_text() == "mine"
+    assert [p.name for p in target.parent.iterdir()] == ["seed-0"]  # no .incoming folder left
+    fresh = tmp_path / "runs" / "dqn-initial" / "seed-1"
+    install_run(_archive(finished), fresh)
+    assert sorted(p.name for p in fresh.iterdir()) == ["config.yaml", "status"]
