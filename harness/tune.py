@@ -143,13 +143,13 @@ def _workers(settings: TuneSettings, study: optuna.Study) -> list[str]:
         if event.kind not in ("start", "done"):
             failures.append(f"{event.key}: {event.detail or event.kind}")
 
-    tasks = [Task(f"worker-{index}", worker, (settings, index)) for index in range(settings.jobs)]
     try:
         if settings.ray is not None:
             from harness.cluster import tune_on_ray
 
             failures += tune_on_ray(settings, settings.ray, tick)
         else:
+            tasks = [Task(f"worker-{index}", worker, (settings, index)) for index in range(settings.jobs)]
             run_tasks(tasks, settings.jobs, on_event, tick)
         tick()
     finally:
