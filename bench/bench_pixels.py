@@ -9,7 +9,14 @@
    shown: fp32 with the fast path's layout, optimizer and heap, to separate what bf16 adds.
    Goal: fast / plain <= 0.33.
 3. Env steps/s during training of cnn-dqn-stack (after learning_starts) and cnn-ppo.
+4. The fast renderer (env.renderer: fast, harness.fast_render) against render() + PixelObservation,
+   both timed in this run on the same visited states: frames/s one state per call (the per-env
+   wrapper) and in batches (VecFastPixels: n_envs states per call, and large batches); goal >= 20x.
+   Then the pixel agreement with pygame's frames over --states random states in the non-terminal
+   box plus real trajectories, at downsample 2 and 4, and where any mismatch falls: within one
+   pixel of an edge of the pygame frame (full resolution) or elsewhere.
 Run: make bench-pixels   (or .venv/bin/python bench/bench_pixels.py --steps 5 --threads 2)
+     one section: --only render (about a minute), --only preprocessing, --only cnn, --only agents
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ import os
 import statistics
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
@@ -28,7 +36,8 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 
-from harness.pixels import CROP_TOP, PixelObservation, binarise
+from harness.fast_render import Geometry, renderer
+from harness.pixels import CROP_TOP, FastPixelObservation, PixelObservation, binarise
 
 VARIANTS = {
     "plain fp32": ["algo.precision=fp32", "algo.channels_last=false"],
@@ -145,34 +154,164 @@ def training_steps_per_s(experiment: str, steps: int, threads: int) -> float:
     return (start_at + steps - first_step) / (end - started)
 
 
-def main() -> None:
-    raw = argparse.RawDescriptionHelpFormatter
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=raw)
-    parser.add_argument("--frames", type=int, default=1000, help="frames for the preprocessing bench")
-    parser.add_argument("--steps", type=int, default=5, help="timed CNN gradient steps per variant")
-    parser.add_argument("--agent-steps", type=int, default=4096, help="env steps per pixel agent")
-    parser.add_argument("--threads", type=int, default=os.cpu_count() or 1, help="torch threads")
-    args = parser.parse_args()
-
+def preprocessing_section(frames: int) -> None:
+    """Section 1: render() against PixelObservation, and the preprocessing's share."""
     frame_costs(100, rounds=1)  # warm-up: pygame's first frames
-    cost = frame_costs(args.frames)
+    cost = frame_costs(frames)
     print(
         f"frames/s: render {1 / cost['render']:.0f}, PixelObservation {1 / cost['observation']:.0f}; "
         f"preprocessing alone {cost['preprocessing'] * 1e6:.0f} us/frame = "
         f"{100 * cost['preprocessing'] / cost['render']:.1f}% of render time (goal <= 10%)"
     )
 
+
+def cnn_section(steps: int, threads: int) -> None:
+    """Section 2: the paper CNN's gradient step, plain fp32 against the fast path."""
     times = {}
     for variant in VARIANTS:
-        times[variant] = cnn_step_s(variant, args.steps, args.threads)
-        print(f"paper CNN step, {variant}: {times[variant]:.3f} s (median of {args.steps})", flush=True)
+        times[variant] = cnn_step_s(variant, steps, threads)
+        print(f"paper CNN step, {variant}: {times[variant]:.3f} s (median of {steps})", flush=True)
     plain, fast = times["plain fp32"], times["fast path (bf16)"]
     print(f"paper CNN step ratio fast / plain fp32: {fast / plain:.3f} (goal <= 0.33)")
     print(f"  bf16 alone: {fast / times['fp32, fast layout/optimizer/heap']:.3f} of fp32 on the same path")
 
-    for experiment in ("cnn-dqn-stack", "cnn-ppo"):
-        rate = training_steps_per_s(experiment, args.agent_steps, args.threads)
-        print(f"{experiment}: {rate:.1f} env steps/s while training ({args.threads} threads)", flush=True)
+
+def visited_states(count: int, seed: int = 0) -> np.ndarray:
+    """CartPole states from random play (episodes restarted), float64 as the env keeps them."""
+    env = gym.make("CartPole-v1")
+    env.reset(seed=seed)
+    states = []
+    while len(states) < count:
+        states.append(np.array(env.unwrapped.state))
+        if any(env.step(env.action_space.sample())[2:4]):
+            env.reset()
+    return np.stack(states)
+
+
+def render_speed(states: np.ndarray, downsample: int, rounds: int = 3) -> dict[str, float]:
+    """Median seconds per frame over rounds, all on ``states``: render() + PixelObservation, the fast
+    per-env wrapper (one state per call), and the fast renderer on batches of 4, 8 and all states."""
+    pygame_env = PixelObservation(gym.make("CartPole-v1", render_mode="rgb_array"), downsample)
+    fast_env = FastPixelObservation(gym.make("CartPole-v1"), downsample)
+    pygame_env.reset(seed=0)
+    fast_env.reset(seed=0)
+    draw = fast_env.renderer
+    costs: dict[str, list[float]] = {"pygame": [], "fast, 1 per call": []}
+    batches = (4, 8, len(states))
+    for _ in range(rounds):
+        for name, env in (("pygame", pygame_env), ("fast, 1 per call", fast_env)):
+            start = time.perf_counter()
+            for state in states:
+                env.unwrapped.state = state
+                env.observation(None)
+            costs[name].append((time.perf_counter() - start) / len(states))
+        for batch in batches:
+            start = time.perf_counter()
+            for first in range(0, len(states) - batch + 1, batch):
+                draw(states[first : first + batch])
+            calls = len(states) // batch
+            costs.setdefault(f"fast, {batch} per call", []).append(
+                (time.perf_counter() - start) / (calls * batch)
+            )
+    pygame_env.close()
+    return {name: statistics.median(values) for name, values in costs.items()}
+
+
+def pygame_frames(states: np.ndarray) -> np.ndarray:
+    """gymnasium's rgb_array frame of each state, binarised at full resolution (uncropped)."""
+    env = gym.make("CartPole-v1", render_mode="rgb_array")
+    env.reset(seed=0)
+    frames = np.empty((len(states), env.unwrapped.screen_height, env.unwrapped.screen_width), np.uint8)
+    for index, state in enumerate(states):
+        env.unwrapped.state = state
+        frames[index] = binarise(env.render())
+    env.close()
+    return frames
+
+
+def mismatches(states: np.ndarray, frames: np.ndarray, downsample: int) -> dict[str, int]:
+    """The fast renderer against PixelObservation's rule (binarise(frame[CROP_TOP::d, ::d])) on the
+    same states: pixel counts, and where mismatches fall on the full-resolution pygame frame."""
+    reference = frames[:, CROP_TOP::downsample, ::downsample][:, None]
+    fast = renderer(downsample, CROP_TOP, Geometry())(states)
+    wrong = fast != reference
+    # An edge pixel: one of its 8 neighbours (full resolution) has the other value.
+    height, width = frames.shape[1:]
+    padded = np.pad(frames, ((0, 0), (1, 1), (1, 1)), mode="edge")
+    edge = np.zeros(frames.shape, bool)
+    for dy in (0, 1, 2):
+        for dx in (0, 1, 2):
+            edge |= padded[:, dy : dy + height, dx : dx + width] != frames
+    near = edge[:, CROP_TOP::downsample, ::downsample][:, None]
+    return {
+        "pixels": wrong.size,
+        "wrong": int(wrong.sum()),
+        "frames": len(states),
+        "frames identical": int((~wrong.any(axis=(1, 2, 3))).sum()),
+        "near an edge": int((wrong & near).sum()),
+        "elsewhere": int((wrong & ~near).sum()),
+        "fast black, pygame white": int((wrong & (fast == 0)).sum()),
+        "fast white, pygame black": int((wrong & (fast == 1)).sum()),
+    }
+
+
+def render_section(frames: int, random_states: int, trajectory_states: int, chunk: int = 500) -> None:
+    """Section 4: the fast renderer's speed and its agreement with pygame's frames."""
+    states = visited_states(frames)
+    render_speed(states[:100], 2, rounds=1)  # warm-up: pygame's first frames, numpy's first calls
+    for downsample in (2, 4):
+        cost = render_speed(states, downsample)
+        base = cost.pop("pygame")
+        rates = ", ".join(f"{name} {1 / c:.0f} ({base / c:.1f}x)" for name, c in cost.items())
+        print(f"downsample {downsample}: frames/s render()+PixelObservation {1 / base:.0f}; fast: {rates}")
+    rng = np.random.default_rng(0)
+    box = np.zeros((random_states, 4))
+    box[:, 0], box[:, 2] = rng.uniform(-2.4, 2.4, random_states), rng.uniform(-0.2095, 0.2095, random_states)
+    for name, sample in (("random states", box), ("trajectory states", visited_states(trajectory_states, 1))):
+        totals: dict[int, Counter[str]] = {2: Counter(), 4: Counter()}
+        for first in range(0, len(sample), chunk):  # full frames are 240 kB each: a chunk at a time
+            drawn = pygame_frames(sample[first : first + chunk])
+            for downsample, total in totals.items():
+                total.update(mismatches(sample[first : first + chunk], drawn, downsample))
+        for downsample, t in totals.items():
+            print(
+                f"agreement, {t['frames']} {name}, downsample {downsample}: "
+                f"{100 * (1 - t['wrong'] / t['pixels']):.4f}% of {t['pixels']} pixels ({t['wrong']} differ), "
+                f"{t['frames identical']} of {t['frames']} frames identical; mismatches within 1 pixel of "
+                f"an edge {t['near an edge']}, elsewhere {t['elsewhere']} (fast black/pygame white "
+                f"{t['fast black, pygame white']}, fast white/pygame black {t['fast white, pygame black']})",
+                flush=True,
+            )
+
+
+SECTIONS = ("preprocessing", "cnn", "agents", "render")
+
+
+def main() -> None:
+    raw = argparse.RawDescriptionHelpFormatter
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=raw)
+    parser.add_argument(
+        "--frames", type=int, default=1000, help="frames for the preprocessing and render benches"
+    )
+    parser.add_argument("--steps", type=int, default=5, help="timed CNN gradient steps per variant")
+    parser.add_argument("--agent-steps", type=int, default=4096, help="env steps per pixel agent")
+    parser.add_argument("--threads", type=int, default=os.cpu_count() or 1, help="torch threads")
+    parser.add_argument("--states", type=int, default=10_000, help="random states for the render agreement")
+    parser.add_argument("--trajectory-states", type=int, default=2000, help="visited states, the same check")
+    parser.add_argument("--only", choices=SECTIONS, help="run one section")
+    args = parser.parse_args()
+    run = set(SECTIONS) if args.only is None else {args.only}
+
+    if "preprocessing" in run:
+        preprocessing_section(args.frames)
+    if "cnn" in run:
+        cnn_section(args.steps, args.threads)
+    if "agents" in run:
+        for experiment in ("cnn-dqn-stack", "cnn-ppo"):
+            rate = training_steps_per_s(experiment, args.agent_steps, args.threads)
+            print(f"{experiment}: {rate:.1f} env steps/s while training ({args.threads} threads)", flush=True)
+    if "render" in run:
+        render_section(args.frames, args.states, args.trajectory_states)
 
 
 if __name__ == "__main__":

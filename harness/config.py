@@ -32,6 +32,7 @@ class EnvSpec:
     frame_stack: int = 1
     n_envs: int = 1
     downsample: int | None = None  # pixels only: every N-th row and column
+    renderer: str = "pygame"  # pixels only: pygame (render() + PixelObservation) | fast (harness.fast_render)
 
     @property
     def pixels(self) -> bool:

@@ -10,7 +10,7 @@ from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecFrameStack
 
 from harness.config import Experiment
-from harness.pixels import PixelObservation
+from harness.pixels import FastPixelObservation, PixelObservation, RenderState, VecFastPixels
 
 
 class TerminalReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructorArgs):
@@ -34,16 +34,25 @@ class TerminalReward(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         return obs, reward, terminated, truncated, info
 
 
-def make_env(config: Experiment, render_mode: str | None = None) -> gym.Env[Any, Any]:
+def fast_pixels(config: Experiment) -> bool:
+    """Pixel observations drawn by harness.fast_render (``env.renderer: fast``)?"""
+    return config.pixels and config.env.renderer == "fast"
+
+
+def make_env(config: Experiment, render_mode: str | None = None, batched: bool = False) -> gym.Env[Any, Any]:
     """One environment as the experiment describes it (without Monitor; SB3 adds that outermost).
 
-    Pixel experiments always render rgb_array frames: they are the observation.
+    Pixel experiments with ``env.renderer: pygame`` always render rgb_array frames: they are the
+    observation. With ``fast`` the observation is computed from the state and ``render_mode`` stays
+    the caller's; ``batched`` leaves the drawing to :class:`VecFastPixels` (see make_vec_env).
     """
-    spec = config.env
-    env = gym.make(spec.id, render_mode="rgb_array" if spec.pixels else render_mode)
+    spec, fast = config.env, fast_pixels(config)
+    env = gym.make(spec.id, render_mode="rgb_array" if spec.pixels and not fast else render_mode)
     if spec.terminal_reward is not None:
         env = TerminalReward(env, spec.terminal_reward)
-    if spec.pixels:
+    if fast:
+        env = RenderState(env) if batched else FastPixelObservation(env, spec.downsample or 2)
+    elif spec.pixels:
         env = PixelObservation(env, spec.downsample or 2)
     return env
 
@@ -57,8 +66,14 @@ def frame_stack(vec_env: VecEnv, config: Experiment) -> VecEnv:
 
 
 def make_vec_env(config: Experiment, seed: int) -> VecEnv:
-    """SB3's ``make_vec_env`` over :func:`make_env`: Monitor outermost, so it records shaped rewards."""
-    vec_env = sb3_make_vec_env(
-        partial(make_env, config), n_envs=config.env.n_envs, seed=seed, vec_env_cls=DummyVecEnv
+    """SB3's ``make_vec_env`` over :func:`make_env`: Monitor outermost, so it records shaped rewards.
+
+    With ``env.renderer: fast`` one :class:`VecFastPixels` call draws all envs' observations.
+    """
+    fast = fast_pixels(config)
+    vec_env: VecEnv = sb3_make_vec_env(
+        partial(make_env, config, batched=fast), n_envs=config.env.n_envs, seed=seed, vec_env_cls=DummyVecEnv
     )
+    if fast:
+        vec_env = VecFastPixels(vec_env, config.env.downsample or 2)
     return frame_stack(vec_env, config)

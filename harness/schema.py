@@ -33,6 +33,7 @@ SECTIONS = (
 )
 REQUIRED = ("description", "method", "env", "algo", "budget")
 OBSERVATIONS = ("state", "pixels")
+RENDERERS = ("pygame", "fast")  # env.renderer: who draws a pixel observation (README, Pixel observations)
 # paper: the paper's experiments; comparison: SB3 rows and pixel agents; zoo: rl-zoo3's tuned
 # settings; tuned: from a study; custom: the user's own (not in make reproduce).
 GROUPS = ("paper", "comparison", "zoo", "tuned", "custom")
@@ -85,6 +86,7 @@ SECTION_RULES: dict[str, dict[str, Rule]] = {
         "frame_stack": (_positive_int, "an integer >= 1"),
         "n_envs": (_positive_int, "an integer >= 1"),
         "downsample": (_positive_int, "an integer >= 1 (every N-th pixel)"),
+        "renderer": (lambda v: v in RENDERERS, f"one of {_names(RENDERERS)}"),
     },
     "policy": {
         "net_arch": (
@@ -244,6 +246,12 @@ def check_shape(raw: Mapping[str, Any], source: str) -> None:
                 raise HarnessError(f"{source}: unknown key {section}.{key}; allowed: {', '.join(rules)}")
             test, allowed = rules[key]
             _check(test(value), source, f"{section}.{key}", allowed, value)
+    env = raw.get("env") or {}
+    if env.get("renderer", "pygame") != "pygame" and env.get("observation", "state") != "pixels":
+        renderer = env["renderer"]
+        raise HarnessError(
+            f"{source}: env.renderer {renderer} draws pixels; it needs env.observation: pixels"
+        )
     _check(isinstance(raw["algo"], dict), source, "algo", "a mapping", raw["algo"])
     budget = raw["budget"]
     if (budget.get("episodes") is None) == (budget.get("timesteps") is None):

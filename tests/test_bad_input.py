@@ -78,6 +78,8 @@ CASES = [
     ("train", ["dqn-initial", "--set", "env.id=Pong-v5"], "env.id must be CartPole-v1"),
     ("train", ["dqn-initial", "--set", "env.observation=sound"], "env.observation must be one of"),
     ("train", ["dqn-initial", "--set", "env.n_envs=0"], "env.n_envs must be an integer >= 1"),
+    ("train", ["cnn-dqn", "--set", "env.renderer=opengl"], "env.renderer must be one of pygame, fast"),
+    ("train", ["dqn-initial", "--set", "env.renderer=fast"], "it needs env.observation: pixels"),
     ("train", ["dqn-initial", "--set", "budget.episodes=0"], "budget.episodes must be"),
     ("train", ["dqn-initial", "--set", "budget.episodes=null"], "exactly one of budget.episodes"),
     ("train", ["dqn-initial", "--set", "budget.timesteps=100"], "exactly one of budget.episodes"),
