@@ -1,90 +1,168 @@
-"""Steps/s of the harness's DQN (ddqn-initial, all paper metrics on) against plain SB3 DQN.
+"""Env steps/s of the harness's DQN (ddqn-initial, all paper metrics on) against plain SB3 and SBX DQN.
 
-Both train the paper network (4-512-256-64-2), train_freq 1, batch 32, buffer 2000, RMSprop, on
-the same number of env steps, in this one process, alternating, several rounds. Prints each
-round and the ratio of median steps/s (harness / SB3); the goal is >= 0.95.
+All train the paper network (4-512-256-64-2, ReLU), train_freq 1, batch 32, buffer 2000, RMSprop
+(alpha 0.95, eps 0.01), learning_starts 999, on the same number of env steps, one torch thread.
+Each measurement runs in a fresh process (so compile caches, allocator settings and imports of one
+side never help the other), the sides alternate, several rounds; the median of each side is shown
+with its ratio to SB3's. The harness rows count everything a run pays: torch.compile (from its
+disk cache after the warm-up), episodes.csv, TensorBoard events, model.zip.
+
+Rows:
+- harness: ddqn-initial as `make reproduce` runs it (algo.compile true);
+- harness eager: the same with algo.compile=false;
+- sb3: stable_baselines3.DQN, MlpPolicy, same settings (TensorBoard log and model.zip, as a run);
+- sbx: SBX's DQN (JAX), same settings, from the bench-only install in .bench-extra/ (`make
+  bench-extra`); skipped, with a message, where that install is missing.
+Goals (issue 12): harness >= 2.0x SB3 and >= 1.7x SBX.
 Run: make bench   (or .venv/bin/python bench/bench_dqn.py --steps 6000 --rounds 3)
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-import torch as th
-from stable_baselines3 import DQN
-from stable_baselines3.common.logger import configure
+ROOT = Path(__file__).resolve().parent.parent
+BENCH_EXTRA = ROOT / ".bench-extra"  # sbx-rl, jax, flax, optax: never in the main install
+SETTINGS = {
+    "learning_rate": 2.5e-4,
+    "buffer_size": 2000,
+    "learning_starts": 999,
+    "batch_size": 32,
+    "gamma": 0.95,
+    "train_freq": 1,
+    "gradient_steps": 1,
+    "target_update_interval": 500,
+}
+SIDES = ("harness", "harness eager", "sb3", "sbx")
 
-from harness.config import load_experiment
-from harness.envs import make_vec_env
-from harness.train import train
 
+def harness_rate(steps: int, seed: int, compile_step: bool) -> float:
+    from harness.config import load_experiment
+    from harness.train import train
 
-def harness_steps_per_s(steps: int, seed: int) -> float:
-    config = load_experiment(
-        "ddqn-initial", ["budget.episodes=null", f"budget.timesteps={steps}", "budget.stop_score=null"]
-    )
+    overrides = ["budget.episodes=null", f"budget.timesteps={steps}", "budget.stop_score=null"]
+    config = load_experiment("ddqn-initial", [*overrides, f"algo.compile={str(compile_step).lower()}"])
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
         train(config, seed, Path(tmp) / "run", progress_bar=False)
         return steps / (time.perf_counter() - start)
 
 
-def sb3_steps_per_s(steps: int, seed: int) -> float:
-    config = load_experiment("ddqn-initial")
-    env = make_vec_env(config, seed)
+def sb3_rate(steps: int, seed: int) -> float:
+    import torch as th
+    from stable_baselines3 import DQN
+    from stable_baselines3.common.logger import configure
+
+    from harness.config import load_experiment
+    from harness.envs import make_vec_env
+
+    env = make_vec_env(load_experiment("ddqn-initial"), seed)
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        model = DQN(
-            "MlpPolicy",
-            env,
-            learning_rate=2.5e-4,
-            buffer_size=2000,
-            learning_starts=999,
-            batch_size=32,
-            gamma=0.95,
-            train_freq=1,
-            gradient_steps=1,
-            target_update_interval=500,
-            seed=seed,
-            device="cpu",
-            policy_kwargs={
-                "net_arch": [512, 256, 64],
-                "optimizer_class": th.optim.RMSprop,
-                "optimizer_kwargs": {"alpha": 0.95, "eps": 0.01},
-            },
-        )
+        kwargs = {"optimizer_class": th.optim.RMSprop, "optimizer_kwargs": {"alpha": 0.95, "eps": 0.01}}
+        policy_kwargs = {"net_arch": [512, 256, 64], **kwargs}
+        model = DQN("MlpPolicy", env, seed=seed, device="cpu", policy_kwargs=policy_kwargs, **SETTINGS)
         model.set_logger(configure(tmp, ["tensorboard"]))
         model.learn(steps)
         model.save(Path(tmp) / "model.zip")
         return steps / (time.perf_counter() - start)
 
 
+def sbx_rate(steps: int, seed: int) -> float:
+    import optax
+    from sbx import DQN
+    from stable_baselines3.common.logger import configure
+
+    from harness.config import load_experiment
+    from harness.envs import make_vec_env
+
+    env = make_vec_env(load_experiment("ddqn-initial"), seed)
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        policy_kwargs = {
+            "net_arch": [512, 256, 64],
+            "optimizer_class": optax.rmsprop,
+            "optimizer_kwargs": {"decay": 0.95, "eps": 0.01},
+        }
+        model = DQN("MlpPolicy", env, seed=seed, policy_kwargs=policy_kwargs, **SETTINGS)
+        model.set_logger(configure(tmp, ["tensorboard"]))
+        model.learn(steps)
+        model.save(Path(tmp) / "model.zip")
+        return steps / (time.perf_counter() - start)
+
+
+def measure(side: str, steps: int, seed: int) -> float:
+    """In this process: one run of ``side``'s training, its env steps per second."""
+    import torch as th
+
+    th.set_num_threads(1)
+    if side == "sb3":
+        return sb3_rate(steps, seed)
+    if side == "sbx":
+        return sbx_rate(steps, seed)
+    return harness_rate(steps, seed, compile_step=side == "harness")
+
+
+def sbx_missing() -> str | None:
+    """Why the SBX row cannot run here, or None."""
+    if not (BENCH_EXTRA / "sbx").is_dir():
+        return (
+            f"SBX row skipped: the bench-only install is missing ({BENCH_EXTRA.name}/); run make bench-extra"
+        )
+    return None
+
+
+def run_side(side: str, steps: int, seed: int) -> float:
+    """A fresh process measures ``side`` (SBX's with the bench-only install on its path)."""
+    env = dict(os.environ)
+    if side == "sbx":
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(BENCH_EXTRA), env.get("PYTHONPATH")]))
+        env.setdefault("JAX_PLATFORMS", "cpu")
+        env.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1")
+    command = [sys.executable, __file__, "--measure", side, "--steps", str(steps), "--seed", str(seed)]
+    done = subprocess.run(command, env=env, cwd=ROOT, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        raise SystemExit(f"{side} measurement failed:\n{done.stderr[-2000:]}")
+    return float(done.stdout.strip().splitlines()[-1])
+
+
 def main() -> None:
     raw = argparse.RawDescriptionHelpFormatter
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=raw)
-    parser.add_argument("--steps", type=int, default=6000, help="env steps per measurement")
-    parser.add_argument("--rounds", type=int, default=3, help="measurements of each, alternating")
-    parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    parser.add_argument("--steps", type=int, default=6000, help="env steps per measurement (default 6000)")
+    parser.add_argument("--rounds", type=int, default=3, help="measurements of each side, alternating")
+    parser.add_argument("--sides", nargs="+", choices=SIDES, default=list(SIDES), help="which rows to run")
+    parser.add_argument("--measure", choices=SIDES, help=argparse.SUPPRESS)
+    parser.add_argument("--seed", type=int, default=0, help=argparse.SUPPRESS)
     args = parser.parse_args()
-    th.set_num_threads(args.threads)
-    harness_steps_per_s(1500, seed=99)  # warm-up: imports, allocator, first-call costs
-    sb3_steps_per_s(1500, seed=99)
-    ours, theirs = [], []
+    if args.measure:
+        print(measure(args.measure, args.steps, args.seed))
+        return
+    sides = list(args.sides)
+    if "sbx" in sides and (why := sbx_missing()):
+        print(why)
+        sides.remove("sbx")
+    for side in sides:  # warm-up: the compile cache, the OS file cache, JAX's first-call costs
+        run_side(side, 1500, seed=99)
+    rates: dict[str, list[float]] = {side: [] for side in sides}
     for round_ in range(args.rounds):
-        pair = [("harness", harness_steps_per_s), ("sb3", sb3_steps_per_s)]
-        for name, measure in pair if round_ % 2 == 0 else pair[::-1]:
-            rate = measure(args.steps, seed=round_)
-            (ours if name == "harness" else theirs).append(rate)
-            print(f"round {round_}: {name:<7} {rate:7.1f} steps/s")
-    ratio = statistics.median(ours) / statistics.median(theirs)
-    print(
-        f"torch threads {th.get_num_threads()}; median steps/s: harness {statistics.median(ours):.1f}, "
-        f"SB3 {statistics.median(theirs):.1f}; ratio {ratio:.3f} (goal >= 0.95)"
-    )
+        for side in sides if round_ % 2 == 0 else sides[::-1]:
+            rate = run_side(side, args.steps, seed=round_)
+            rates[side].append(rate)
+            print(f"round {round_}: {side:<13} {rate:7.1f} steps/s", flush=True)
+    medians = {side: statistics.median(values) for side, values in rates.items()}
+    print(f"median env steps/s over {args.rounds} rounds of {args.steps} steps, one torch thread:")
+    for side, median in medians.items():
+        ratios = [f"{median / medians[base]:.3f}x {base}" for base in ("sb3", "sbx") if base in medians]
+        print(f"  {side:<13} {median:7.1f}   {', '.join(ratios)}")
+    print("goals: harness >= 2.0x sb3, >= 1.7x sbx")
 
 
 if __name__ == "__main__":

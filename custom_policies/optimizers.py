@@ -1,12 +1,15 @@
-"""ChunkedRMSprop: torch's RMSprop, bit for bit, without half-gigabyte temporaries.
+"""The optimizers behind the YAML names: torch's arithmetic, bit for bit, in fewer passes.
 
-For the paper's 134M-parameter CNN, torch's RMSprop allocates temporaries the size of the dense
-layer at every step; updating in cache-sized chunks, in place, removes them.
+ChunkedRMSprop: for the paper's 134M-parameter CNN, torch's RMSprop allocates temporaries the size of
+the dense layer at every step; updating in cache-sized chunks, in place, removes them, and the
+small tensors of a dense network go through torch's list kernels in one call each.
 """
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
+from typing import Any
 
 import torch as th
 
@@ -51,6 +54,7 @@ class ChunkedRMSprop(th.optim.RMSprop):
                 loss = closure()
         for group in self.param_groups:
             lr, alpha, eps = group["lr"], group["alpha"], group["eps"]
+            small: tuple[list[th.Tensor], list[th.Tensor], list[th.Tensor]] = ([], [], [])
             for param in group["params"]:
                 if param.grad is None:
                     continue
@@ -60,11 +64,52 @@ class ChunkedRMSprop(th.optim.RMSprop):
                     state["square_avg"] = th.zeros_like(param, memory_format=th.preserve_format)
                 state["step"] += 1
                 grad, square_avg = param.grad, state["square_avg"]
-                tensors = (param, grad, square_avg)
-                if not all(t.is_contiguous() for t in tensors):  # e.g. channels_last conv weights
-                    self._update(param, grad, square_avg, alpha, eps, lr, out=None)
-                    continue
-                out = param.new_empty(min(self.chunk_elements, param.numel()))  # reused by every chunk
-                for p, g, s in zip(*(t.view(-1).split(self.chunk_elements) for t in tensors), strict=True):
-                    self._update(p, g, s, alpha, eps, lr, out=out[: len(s)])
+                if param.numel() <= self.chunk_elements:  # updated together below
+                    for bucket, tensor in zip(small, (param, grad, square_avg), strict=True):
+                        bucket.append(tensor)
+                elif not (param.is_contiguous() and grad.is_contiguous() and square_avg.is_contiguous()):
+                    self._update(param, grad, square_avg, alpha, eps, lr, out=None)  # e.g. channels_last
+                else:
+                    out = param.new_empty(self.chunk_elements)  # reused by every chunk
+                    for p, g, s in zip(
+                        *(t.view(-1).split(self.chunk_elements) for t in (param, grad, square_avg)),
+                        strict=True,
+                    ):
+                        self._update(p, g, s, alpha, eps, lr, out=out[: len(s)])
+            if small[0]:
+                self._update_small(*small, alpha=alpha, eps=eps, lr=lr)
         return loss
+
+    @staticmethod
+    def _update_small(
+        params: list[th.Tensor],
+        grads: list[th.Tensor],
+        square_avgs: list[th.Tensor],
+        *,
+        alpha: float,
+        eps: float,
+        lr: float,
+    ) -> None:
+        """The same arithmetic for the tensors below chunk size, as one list operation per step of it.
+
+        torch's list ("foreach") kernels run each tensor through the same element-wise kernels on
+        CPU, so the result is bit-identical; the saving is some forty Python-level calls per step
+        for the paper's 8-tensor network. The denominators (at most chunk_elements each) are small.
+        """
+        th._foreach_mul_(square_avgs, alpha)
+        th._foreach_addcmul_(square_avgs, grads, grads, value=1 - alpha)
+        denominators = th._foreach_sqrt(square_avgs)
+        th._foreach_add_(denominators, eps)
+        th._foreach_addcdiv_(params, grads, denominators, value=-lr)
+
+
+def compilable_step(optimizer: th.optim.Optimizer) -> Callable[[], Any]:
+    """The update to hand to torch.compile: torch's own ``step`` (ChunkedRMSprop's chunks undone).
+
+    Compiled, torch's RMSprop fuses into one pass per parameter with no temporaries, which is what
+    the chunks buy in eager mode; the chunked loop's views and ``out=`` buffers would only give
+    Dynamo more to trace.
+    """
+    if isinstance(optimizer, ChunkedRMSprop):
+        return functools.partial(th.optim.RMSprop.step, optimizer)
+    return optimizer.step

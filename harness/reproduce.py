@@ -66,6 +66,7 @@ class ReproduceSettings:
     progress: bool = True
     ray: str | None = None  # a Ray cluster address: each run a task there (harness.cluster)
     ray_cpus: int = 1  # CPUs (torch threads) each run's task asks for on Ray
+    overrides: tuple[str, ...] = ()  # --set KEY=VALUE for every experiment of the matrix
 
     def __post_init__(self) -> None:
         if self.seeds < 1 or self.pixel_seeds < 0 or self.jobs < 1:
@@ -121,7 +122,7 @@ def matrix(settings: ReproduceSettings) -> list[Job]:
         config = load_experiment(name)
         if not settings.only and config.group not in MATRIX_GROUPS:
             continue
-        overrides = quick_overrides(config) if settings.quick else ()
+        overrides = (*(quick_overrides(config) if settings.quick else ()), *settings.overrides)
         estimate = QUICK_ESTIMATE_S if settings.quick else config.estimate_s or FALLBACK_ESTIMATE_S
         budget = load_experiment(name, overrides).budget if overrides else config.budget
         counted = (
@@ -238,6 +239,15 @@ def parser() -> ArgumentParser:
     )
     parser.add_argument("--no-progress", dest="progress", action="store_false", help="hide the progress bar")
     parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a config key in every experiment run, e.g. --only dqn-v2 --set algo.compile=true "
+        "(repeatable; give a new --runs-dir, since finished runs are kept)",
+    )
+    parser.add_argument(
         "--ray",
         metavar="ADDRESS",
         help="run every job as a task on this Ray cluster (auto, HOST:PORT or ray://HOST:PORT; "
@@ -251,7 +261,9 @@ def parser() -> ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = vars(parser().parse_args(argv))
-    settings = ReproduceSettings(**{**args, "only": tuple(args["only"])})
+    settings = ReproduceSettings(
+        **{**args, "only": tuple(args["only"]), "overrides": tuple(args["overrides"])}
+    )
     try:
         outcome = run(settings)
     except KeyboardInterrupt:

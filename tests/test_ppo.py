@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import types
 
 import numpy as np
 import pytest
@@ -42,22 +43,50 @@ def test_two_optimizers_hold_actor_and_critic_parameters():
     assert all(isinstance(m, th.nn.Tanh) for m in policy.mlp_extractor.policy_net if not hasattr(m, "weight"))
 
 
-def test_actor_step_leaves_critic_alone_and_vice_versa():
-    model = build("ppo", "algo.n_steps=200")
-    model.learn(200)
+def reference_train(model: PaperPPO) -> None:
+    """The keras.io reference order, written out: every actor iteration (each with its own backward
+    pass and a separate no-grad pass for the KL after the step), then every critic iteration."""
+    model.policy.set_training_mode(True)
     data = next(model.rollout_buffer.get(batch_size=None))
-    actions = data.actions.long().flatten()
-    actor_before, critic_before = (
-        flat(model.policy.actor_parameters()),
-        flat(model.policy.critic_parameters()),
-    )
-    model._actor_step(data.observations, actions, data.advantages, data.old_log_prob, 0.2)
-    assert th.equal(flat(model.policy.critic_parameters()), critic_before)
-    assert not th.equal(flat(model.policy.actor_parameters()), actor_before)
-    actor_after = flat(model.policy.actor_parameters())
-    model._critic_step(data.observations, data.returns)
-    assert th.equal(flat(model.policy.actor_parameters()), actor_after)
-    assert not th.equal(flat(model.policy.critic_parameters()), critic_before)
+    obs, old, actions = data.observations, data.old_log_prob, data.actions.long().flatten()
+    advantages = (data.advantages - data.advantages.mean()) / (data.advantages.std(correction=0) + 1e-8)
+    actor_iterations, approx_kl = 0, 0.0
+    for _ in range(model.n_epochs):
+        ratio = th.exp(model.policy.get_distribution(obs).log_prob(actions) - old)
+        loss = -th.min(ratio * advantages, th.clamp(ratio, 0.8, 1.2) * advantages).mean()
+        model.policy.optimizer.zero_grad()
+        loss.backward()
+        model.policy.optimizer.step()
+        actor_iterations += 1
+        with th.no_grad():
+            approx_kl = (old - model.policy.get_distribution(obs).log_prob(actions)).mean().item()
+        if approx_kl > 1.5 * model.target_kl:
+            break
+    for _ in range(model.vf_n_epochs):
+        loss = th.nn.functional.mse_loss(model.policy.predict_values(obs).flatten(), data.returns)
+        model.critic_optimizer.zero_grad()
+        loss.backward()
+        model.critic_optimizer.step()
+    model.logger.record("train/actor_iterations", actor_iterations)
+    model.logger.record("train/approx_kl", approx_kl)
+
+
+@pytest.mark.parametrize("learning_rate", ["3e-4", "0.05"])  # 0.05: the KL stop fires
+def test_update_equals_the_reference_order_bit_for_bit(learning_rate):
+    """PaperPPO.train steps actor and critic together and reuses each post-step pass; the weights,
+    the KL and the iteration count must be those of the reference order exactly."""
+    overrides = ("algo.n_steps=200", f"algo.learning_rate={learning_rate}")
+    ours = build("ppo", *overrides)  # each built (seeded) just before it learns: one global torch RNG
+    ours.learn(400)
+    reference = build("ppo", *overrides)
+    reference.train = types.MethodType(reference_train, reference)  # the same model, the other update
+    reference.learn(400)
+    for params in ("actor_parameters", "critic_parameters"):
+        assert th.equal(flat(getattr(ours.policy, params)()), flat(getattr(reference.policy, params)()))
+    for key in ("train/actor_iterations", "train/approx_kl"):
+        assert ours.logger.name_to_value[key] == reference.logger.name_to_value[key]
+    if learning_rate == "0.05":
+        assert ours.logger.name_to_value["train/actor_iterations"] < 80
 
 
 def test_kl_early_stop_fires_and_critic_runs_all_iterations():

@@ -14,8 +14,10 @@ from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.utils import polyak_update
 from torch import nn
 
+from custom_policies.compiled import CompiledStep
 from custom_policies.dqn.policies import PaperQNetwork, PaperQPolicy
 from custom_policies.metrics import ReportsStepMetrics, RunningMeans
+from custom_policies.optimizers import compilable_step
 from custom_policies.precision import Precision, resolve_precision
 
 TargetMode = Literal["online", "target", "double"]
@@ -56,6 +58,14 @@ class PaperDQN(ReportsStepMetrics, DQN):
         forward pass; the dense layers, loss and optimizer stay fp32) or ``auto`` (bf16 where the
         CPU or GPU runs it natively, else fp32).
     :param channels_last: convert a convolutional Q-network to torch's channels_last layout.
+    :param compile: run each gradient step's loss (forward, targets, loss, accuracy; autograd then
+        runs its compiled backward) and the optimizer's update through ``torch.compile``
+        (:class:`~custom_policies.compiled.CompiledStep`: Inductor's disk cache, CUDA graphs on a
+        GPU, eager with one warning where compiling fails). Off by default: on this project's
+        2-core CPUs a process pays about 4 s to compile with the cache warm (over 20 s cold) and
+        saves about 0.4 ms a gradient step on the paper's network, so it pays only beyond some
+        10,000 gradient steps, and compiled kernels change the floating-point order (the eager
+        path gives SB3-identical arithmetic). README "Speed" has the measurements.
     Other parameters are SB3's. Each gradient step also computes the paper's "accuracy"
     (:func:`keras_accuracy`); loss and accuracy reach the episode logger through
     :class:`~custom_policies.metrics.ReportsStepMetrics`.
@@ -80,6 +90,7 @@ class PaperDQN(ReportsStepMetrics, DQN):
         target_update_interval: int | Literal["episode"] = 10000,
         precision: Precision = "fp32",
         channels_last: bool = True,
+        compile: bool = False,
         **kwargs: Any,
     ) -> None:
         if target_mode not in TARGET_MODES:
@@ -91,6 +102,7 @@ class PaperDQN(ReportsStepMetrics, DQN):
         self.exploration_decay = exploration_decay
         self.precision = precision
         self.channels_last = channels_last
+        self.compile = compile
         self.target_update_per_episode = target_update_interval == "episode"
         self._episode_ended = False
         steps = 1 if self.target_update_per_episode else int(target_update_interval)
@@ -114,8 +126,11 @@ class PaperDQN(ReportsStepMetrics, DQN):
             # paper's CNN that is 536 MB of memory and of model.zip).
             self.policy.q_net_target = self.policy.q_net
             self._create_aliases()
-        convolutional = any(isinstance(m, nn.Conv2d) for m in self.policy.modules())
-        if convolutional and self.channels_last:
+        self._steps: tuple[CompiledStep[..., tuple[th.Tensor, th.Tensor]], CompiledStep[[], Any]] | None = (
+            None
+        )
+        self._convolutional = any(isinstance(m, nn.Conv2d) for m in self.policy.modules())
+        if self._convolutional and self.channels_last:
             # Module.to accepts memory_format at runtime (torch docs), but its typed overloads omit it.
             self.policy.to(memory_format=th.channels_last)  # type: ignore[call-overload]
 
@@ -152,7 +167,7 @@ class PaperDQN(ReportsStepMetrics, DQN):
         super().set_parameters(load_path_or_dict, exact_match, device)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "step_metrics"]
+        return [*super()._excluded_save_params(), "step_metrics", "_steps"]
 
     def _scheduled_exploration_rate(self) -> float:
         if self.exploration_decay is None:
@@ -190,14 +205,20 @@ class PaperDQN(ReportsStepMetrics, DQN):
         self.logger.record("rollout/exploration_rate", self.exploration_rate)
 
     def _online_q_values(self, obs: th.Tensor, next_obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """Q(s, .) with gradient and the online Q(s', .) without, sharing one pass of the dense head.
+        """Q(s, .) with gradient and the online Q(s', .) without.
 
-        The features of s' are computed without gradient (a convolution's backward pass over a
-        doubled batch would cost more than this second forward); both batches then go through each
-        dense layer in one matrix product, which reads the weights once: for the paper's CNN, 536 MB
-        less memory traffic per step.
+        A dense network (its weights sit in cache) makes two passes, so that the backward pass
+        covers only the batch of s: one pass over both batches would double the backward's matrix
+        products, for zero gradients. A convolutional one computes the features of s' without
+        gradient (a convolution's backward over a doubled batch would cost more than this second
+        forward), then sends both batches through each dense layer in one matrix product, which
+        reads the weights once: for the paper's CNN, 536 MB less memory traffic per step.
         """
         q_net = self.q_net
+        if not self._convolutional:
+            q_values = q_net(obs)
+            with th.no_grad():
+                return q_values, q_net(next_obs)
         if not isinstance(q_net, PaperQNetwork):  # SB3's own QNetwork: one batched forward
             both = q_net(th.cat((obs, next_obs)))
         else:
@@ -220,31 +241,61 @@ class PaperDQN(ReportsStepMetrics, DQN):
             next_actions = next_online.argmax(dim=1, keepdim=True)
             return q_values, self.q_net_target(next_obs).gather(1, next_actions).squeeze(1)
 
+    def _loss_and_accuracy(
+        self,
+        obs: th.Tensor,
+        next_obs: th.Tensor,
+        actions: th.Tensor,
+        rewards: th.Tensor,
+        dones: th.Tensor,
+        discounts: th.Tensor | float,
+    ) -> tuple[th.Tensor, th.Tensor]:
+        """One batch's loss (with gradient) and the paper's accuracy: the part of a step that compiles."""
+        q_values, next_values = self._q_values_and_targets(obs, next_obs)
+        actions = actions.long()
+        targets = rewards + (1 - dones) * discounts * next_values.reshape(-1, 1)
+        if self.loss == "keras_mse":  # untaken actions' entries equal the prediction: zero gradient
+            loss = F.mse_loss(q_values, q_values.detach().scatter(1, actions, targets))
+        elif self.loss == "mse":
+            loss = F.mse_loss(q_values.gather(1, actions), targets)
+        else:
+            loss = F.smooth_l1_loss(q_values.gather(1, actions), targets)
+        with th.no_grad():
+            accuracy = keras_accuracy(q_values, actions, targets)
+        return loss, accuracy
+
+    def _step_functions(
+        self,
+    ) -> tuple[CompiledStep[..., tuple[th.Tensor, th.Tensor]], CompiledStep[[], Any]]:
+        """The loss and the optimizer update, compiled (``compile``) or eager; built at the first step."""
+        if self._steps is None:
+            name, optimizer = type(self).__name__, self.policy.optimizer
+            update = compilable_step(optimizer) if self.compile else optimizer.step
+            mode = "reduce-overhead" if self.device.type == "cuda" else None  # CUDA graphs
+            self._steps = (
+                CompiledStep(self._loss_and_accuracy, f"{name} loss", self.compile, mode),
+                CompiledStep(update, f"{name} optimizer update", self.compile, mode),
+            )
+        return self._steps
+
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
+        loss_step, optimizer_step = self._step_functions()
         losses, accuracies = [], []
         for _ in range(gradient_steps):
             assert self.replay_buffer is not None, "train() runs after _setup_model"
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
             discounts = data.discounts if data.discounts is not None else self.gamma
-            q_values, next_values = self._q_values_and_targets(data.observations, data.next_observations)
-            actions = data.actions.long()
-            targets = data.rewards + (1 - data.dones) * discounts * next_values.reshape(-1, 1)
-            chosen = q_values.gather(1, actions)
-            if self.loss == "keras_mse":  # untaken actions' entries equal the prediction: zero gradient
-                loss = F.mse_loss(q_values, q_values.detach().scatter(1, actions, targets))
-            elif self.loss == "mse":
-                loss = F.mse_loss(chosen, targets)
-            else:
-                loss = F.smooth_l1_loss(chosen, targets)
-            with th.no_grad():
-                accuracy = keras_accuracy(q_values, actions, targets)
-            self.policy.optimizer.zero_grad()
+            loss, accuracy = loss_step(
+                data.observations, data.next_observations, data.actions, data.rewards, data.dones, discounts
+            )
+            # Gradients stay allocated (zeroed in place): no fresh gradient buffers at each step.
+            self.policy.optimizer.zero_grad(set_to_none=False)
             loss.backward()
             if self.max_grad_norm is not None:
                 th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
-            self.policy.optimizer.step()
+            optimizer_step()
             losses.append(loss.item())
             accuracies.append(accuracy.item())
             self.step_metrics.add(loss=losses[-1], accuracy=accuracies[-1])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, create_mlp
@@ -12,6 +13,7 @@ from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
 from torch import nn
 
 from custom_policies.initializers import init_weights
+from custom_policies.lean import SkipsRedundantModeSwitch
 
 
 class PaperQNetwork(QNetwork):
@@ -55,8 +57,12 @@ class DuelingQNetwork(PaperQNetwork):
         return self.value_head(hidden) + advantage - advantage.mean(dim=1, keepdim=True)
 
 
-class PaperQPolicy(DQNPolicy):
-    """SB3's DQN policy with a dueling head, a named weight init, and the extractor's autocast dtype."""
+class PaperQPolicy(SkipsRedundantModeSwitch, DQNPolicy):
+    """SB3's DQN policy with a dueling head, a named weight init, and the extractor's autocast dtype.
+
+    Mode switches skip SB3's redundant walks (:mod:`custom_policies.lean`); :meth:`predict` takes a
+    short path for batched array observations.
+    """
 
     def __init__(
         self,
@@ -72,6 +78,28 @@ class PaperQPolicy(DQNPolicy):
         self.init = init
         self.features_dtype = features_dtype
         super().__init__(observation_space, action_space, *args, **kwargs)
+
+    def predict(
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """SB3's predict; a batch of array observations (what a VecEnv gives) takes a short path.
+
+        The short path does what SB3's does for it (eval mode, tensor on the policy's device, the
+        Q-network's greedy action, a numpy array of shape (n_envs,)) without its per-call checks and
+        copies: a tenth of a millisecond an env step. Anything else (one unbatched observation, a
+        dict) goes to SB3's.
+        """
+        space_shape = self.observation_space.shape
+        if not isinstance(observation, np.ndarray) or observation.shape[1:] != space_shape or not space_shape:
+            return super().predict(observation, state, episode_start, deterministic)
+        self.set_training_mode(False)
+        with th.inference_mode():
+            actions = self._predict(th.as_tensor(observation, device=self.device), deterministic)
+        return actions.cpu().numpy(), state
 
     def make_q_net(self) -> QNetwork:
         net_args = self._update_features_extractor(self.net_args, features_extractor=None)

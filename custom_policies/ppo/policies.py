@@ -8,16 +8,22 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from torch import nn
 
 from custom_policies.initializers import init_weights
+from custom_policies.lean import SkipsRedundantModeSwitch, UncheckedCategoricalDistribution
 
 
-class PaperActorCriticPolicy(ActorCriticPolicy):
-    """SB3's actor-critic policy with a named weight init (the paper's Keras PPO used glorot_uniform)."""
+class PaperActorCriticPolicy(SkipsRedundantModeSwitch, ActorCriticPolicy):
+    """SB3's actor-critic policy with a named weight init (the paper's Keras PPO used glorot_uniform).
+
+    Its mode switches and categorical distributions skip SB3's per-step walks and checks
+    (:mod:`custom_policies.lean`); the numbers are SB3's.
+    """
 
     def __init__(self, *args: Any, init: str = "sb3", **kwargs: Any) -> None:
         self.init = init
         if init != "sb3":
             kwargs["ortho_init"] = False
         super().__init__(*args, **kwargs)
+        self.action_dist = UncheckedCategoricalDistribution.replacing(self.action_dist)
         for module in (self.mlp_extractor, self.action_net, self.value_net):
             init_weights(module, init)
 

@@ -83,39 +83,31 @@ class PaperPPO(PPO):
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         return ["policy", "policy.optimizer", "critic_optimizer"], []
 
-    def _actor_step(
-        self,
-        obs: th.Tensor,
-        actions: th.Tensor,
-        advantages: th.Tensor,
-        old_log_prob: th.Tensor,
-        clip_range: float,
-    ) -> tuple[float, float]:
-        """One actor iteration; returns its loss and the approx KL after the step."""
-        ratio = th.exp(self.policy.get_distribution(obs).log_prob(actions) - old_log_prob)
+    def _actor_loss(
+        self, log_prob: th.Tensor, advantages: th.Tensor, old_log_prob: th.Tensor, clip_range: float
+    ) -> th.Tensor:
+        """-L_CLIP of the current log-probabilities."""
+        ratio = th.exp(log_prob - old_log_prob)
         clipped = th.clamp(ratio, 1 - clip_range, 1 + clip_range)
-        loss = -th.min(ratio * advantages, clipped * advantages).mean()
-        self.policy.optimizer.zero_grad()
-        loss.backward()
-        self.policy.optimizer.step()
-        with th.no_grad():
-            approx_kl = (old_log_prob - self.policy.get_distribution(obs).log_prob(actions)).mean()
-        return loss.item(), approx_kl.item()
-
-    def _critic_step(self, obs: th.Tensor, returns: th.Tensor) -> float:
-        loss = F.mse_loss(self.policy.predict_values(obs).flatten(), returns)
-        self.critic_optimizer.zero_grad()
-        loss.backward()
-        self.critic_optimizer.step()
-        return loss.item()
+        return -th.min(ratio * advantages, clipped * advantages).mean()
 
     def train(self) -> None:
+        """The paper's update, with each network evaluation done once.
+
+        Results are those of the reference order (all actor iterations, then all critic
+        iterations), bit for bit, because the two networks share no parameter and the advantages
+        are fixed: iteration i steps the actor (while it runs) and the critic together, from one
+        backward pass of the sum of their losses (each parameter's gradient comes from its own
+        loss alone). The log-probabilities computed after an actor step give both that step's
+        approx KL and the next iteration's loss, so the actor network runs once per iteration.
+        """
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
         schedule = self.clip_range
         assert callable(schedule), "SB3's _setup_model makes clip_range a schedule"
         clip_range = schedule(self._current_progress_remaining)
         data = next(self.rollout_buffer.get(batch_size=None))
+        obs, old_log_prob = data.observations, data.old_log_prob
         actions = (
             data.actions.long().flatten() if isinstance(self.action_space, spaces.Discrete) else data.actions
         )
@@ -123,15 +115,33 @@ class PaperPPO(PPO):
         if self.normalize_advantage:
             advantages = (advantages - advantages.mean()) / (advantages.std(correction=0) + 1e-8)
 
-        policy_losses, approx_kl = [], 0.0
-        for _ in range(self.n_epochs):
-            loss, approx_kl = self._actor_step(
-                data.observations, actions, advantages, data.old_log_prob, clip_range
-            )
-            policy_losses.append(loss)
-            if self.target_kl is not None and approx_kl > 1.5 * self.target_kl:
+        policy_losses: list[float] = []
+        value_losses: list[float] = []
+        approx_kl, actor_runs = 0.0, self.n_epochs > 0
+        log_prob = self.policy.get_distribution(obs).log_prob(actions)
+        for iteration in range(max(self.n_epochs, self.vf_n_epochs)):
+            actor_runs = actor_runs and iteration < self.n_epochs
+            critic_runs = iteration < self.vf_n_epochs
+            if not (actor_runs or critic_runs):
                 break
-        value_losses = [self._critic_step(data.observations, data.returns) for _ in range(self.vf_n_epochs)]
+            losses = []
+            if actor_runs:
+                losses.append(self._actor_loss(log_prob, advantages, old_log_prob, clip_range))
+                self.policy.optimizer.zero_grad()
+            if critic_runs:
+                losses.append(F.mse_loss(self.policy.predict_values(obs).flatten(), data.returns))
+                self.critic_optimizer.zero_grad()
+            th.stack(losses).sum().backward() if len(losses) > 1 else losses[0].backward()
+            if actor_runs:
+                self.policy.optimizer.step()
+                policy_losses.append(losses[0].item())
+                log_prob = self.policy.get_distribution(obs).log_prob(actions)  # after the step
+                approx_kl = (old_log_prob - log_prob.detach()).mean().item()
+                if self.target_kl is not None and approx_kl > 1.5 * self.target_kl:
+                    actor_runs = False
+            if critic_runs:
+                self.critic_optimizer.step()
+                value_losses.append(losses[-1].item())
 
         self._n_updates += 1
         self.logger.record("train/policy_gradient_loss", float(np.mean(policy_losses)))

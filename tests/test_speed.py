@@ -1,0 +1,89 @@
+"""The lean paths (issue 12): same numbers as SB3's formulation, and algo.compile with its fallback."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import torch as th
+from stable_baselines3.common.policies import BasePolicy
+
+from harness.config import load_experiment
+from harness.reproduce import ReproduceSettings, matrix
+from tests.conftest import build
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_short_predict_path_gives_sb3s_actions():
+    model = build("ddqn-initial", "policy.net_arch=[32, 32]")
+    policy = model.policy
+    observations = np.random.default_rng(0).normal(size=(64, 4)).astype(np.float32)
+    ours, _ = policy.predict(observations, deterministic=True)
+    sb3s, _ = BasePolicy.predict(policy, observations, deterministic=True)  # SB3's own path
+    assert ours.shape == sb3s.shape == (64,) and ours.dtype == sb3s.dtype
+    assert np.array_equal(ours, sb3s) and len(set(ours.tolist())) == 2
+    single, _ = policy.predict(observations[0], deterministic=True)  # unbatched: SB3's path
+    assert single.shape == () and single == sb3s[0]
+
+
+def test_mode_switch_is_skipped_only_when_nothing_changes():
+    model = build("ppo")
+    policy = model.policy
+    policy.set_training_mode(False)
+    assert not any(m.training for m in policy.modules())
+    policy.set_training_mode(True)
+    assert all(m.training for m in policy.modules())
+    # PPO's categorical distribution is torch's, without argument checks
+    distribution = policy.get_distribution(th.zeros(3, 4)).distribution
+    assert isinstance(distribution, th.distributions.Categorical) and not distribution._validate_args
+
+
+def test_compiled_step_trains_and_learns_the_same_loss_scale():
+    """algo.compile: the compiled loss and update run (no fallback) and give eager's loss to rounding."""
+    losses = {}
+    for flag in ("false", "true"):
+        model = build("ddqn-initial", "policy.net_arch=[32, 32]", f"algo.compile={flag}")
+        model.learn(1300)
+        loss_step, update = model._steps
+        assert loss_step.compiled == update.compiled == (flag == "true")
+        losses[flag] = model.logger.name_to_value["train/loss"]
+    assert np.isfinite(losses["true"]) and losses["true"] > 0
+    assert abs(losses["true"] - losses["false"]) <= 0.05 * abs(losses["false"]) + 1e-6
+
+
+def test_compile_falls_back_to_eager_with_one_warning_line(tmp_path):
+    """No working C++ compiler (CXX points nowhere, an empty Inductor cache): one warning, then eager."""
+    script = textwrap.dedent(
+        """
+        import warnings
+        warnings.simplefilter("always")
+        from tests.conftest import build
+        model = build("ddqn-initial", "policy.net_arch=[16]", "algo.compile=true")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            model.learn(1100)
+        loss_step, update = model._steps
+        ours = [str(w.message) for w in caught if "torch.compile failed" in str(w.message)]
+        print(len(ours), loss_step.compiled, update.compiled, model.logger.name_to_value["train/loss"] > 0)
+        print(ours[0])
+        """
+    )
+    env = {**os.environ, "CXX": str(tmp_path / "no-compiler"), "TORCHINDUCTOR_CACHE_DIR": str(tmp_path / "c")}
+    done = subprocess.run(
+        [sys.executable, "-c", script], cwd=ROOT, env=env, capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    counts, message = done.stdout.strip().splitlines()[-2:]
+    assert counts == "1 False False True"
+    assert "running eagerly" in message and "algo.compile: false" in message and "\n" not in message
+
+
+def test_reproduce_set_reaches_every_job_and_is_validated():
+    jobs = matrix(ReproduceSettings(seeds=2, only=("dqn-initial",), overrides=("algo.compile=true",)))
+    assert [job.overrides for job in jobs] == [("algo.compile=true",)] * 2
+    assert load_experiment("dqn-initial", jobs[0].overrides).algo["compile"] is True
