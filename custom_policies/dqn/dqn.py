@@ -15,6 +15,7 @@ from stable_baselines3.common.utils import polyak_update
 from torch import nn
 
 from custom_policies.compiled import CompiledStep
+from custom_policies.dqn.dense_step import DenseGradient, dense_layers, loss_and_grad
 from custom_policies.dqn.policies import PaperQNetwork, PaperQPolicy
 from custom_policies.metrics import ReportsStepMetrics, RunningMeans
 from custom_policies.optimizers import compilable_step
@@ -129,6 +130,7 @@ class PaperDQN(ReportsStepMetrics, DQN):
         self._steps: tuple[CompiledStep[..., tuple[th.Tensor, th.Tensor]], CompiledStep[[], Any]] | None = (
             None
         )
+        self._dense: DenseGradient | None | Literal[False] = False  # False: not decided yet
         self._convolutional = any(isinstance(m, nn.Conv2d) for m in self.policy.modules())
         if self._convolutional and self.channels_last:
             # Module.to accepts memory_format at runtime (torch docs), but its typed overloads omit it.
@@ -167,7 +169,7 @@ class PaperDQN(ReportsStepMetrics, DQN):
         super().set_parameters(load_path_or_dict, exact_match, device)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "step_metrics", "_steps"]
+        return [*super()._excluded_save_params(), "step_metrics", "_steps", "_dense"]
 
     def _scheduled_exploration_rate(self) -> float:
         if self.exploration_decay is None:
@@ -205,20 +207,15 @@ class PaperDQN(ReportsStepMetrics, DQN):
         self.logger.record("rollout/exploration_rate", self.exploration_rate)
 
     def _online_q_values(self, obs: th.Tensor, next_obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """Q(s, .) with gradient and the online Q(s', .) without.
+        """Q(s, .) with gradient and the online Q(s', .) without, for a convolutional network.
 
-        A dense network (its weights sit in cache) makes two passes, so that the backward pass
-        covers only the batch of s: one pass over both batches would double the backward's matrix
-        products, for zero gradients. A convolutional one computes the features of s' without
-        gradient (a convolution's backward over a doubled batch would cost more than this second
-        forward), then sends both batches through each dense layer in one matrix product, which
-        reads the weights once: for the paper's CNN, 536 MB less memory traffic per step.
+        The features of s' are computed without gradient (a convolution's backward over a doubled
+        batch would cost more than this second forward); both batches then go through each dense
+        layer in one matrix product, which reads the weights once: for the paper's CNN, 536 MB less
+        memory traffic per step. (A dense network makes two passes instead: one pass over both
+        batches would double the backward's matrix products, for zero gradients.)
         """
         q_net = self.q_net
-        if not self._convolutional:
-            q_values = q_net(obs)
-            with th.no_grad():
-                return q_values, q_net(next_obs)
         if not isinstance(q_net, PaperQNetwork):  # SB3's own QNetwork: one batched forward
             both = q_net(th.cat((obs, next_obs)))
         else:
@@ -228,18 +225,50 @@ class PaperDQN(ReportsStepMetrics, DQN):
             both = q_net.head(th.cat((features, next_features)))
         return both[: len(obs)], both[len(obs) :].detach()
 
-    def _q_values_and_targets(self, obs: th.Tensor, next_obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
-        """Q(s, .) with gradient and max-or-double next-state values without, per target mode."""
-        if self.target_mode == "target":
-            with th.no_grad():
-                next_values = self.q_net_target(next_obs).max(dim=1).values
-            return self.q_net(obs), next_values
-        q_values, next_online = self._online_q_values(obs, next_obs)
-        if self.target_mode == "online":
-            return q_values, next_online.max(dim=1).values
+    def _next_state_values(self, next_obs: th.Tensor, next_online: th.Tensor | None = None) -> th.Tensor:
+        """max_a Q'(s', a), max_a Q(s', a) or Q'(s', argmax_a Q(s', a)) per target mode, without gradient.
+
+        :param next_online: the online Q(s', .) where the caller already has it.
+        """
         with th.no_grad():
+            if self.target_mode == "target":
+                return self.q_net_target(next_obs).max(dim=1).values
+            if next_online is None:
+                next_online = self.q_net(next_obs)
+            if self.target_mode == "online":
+                return next_online.max(dim=1).values
             next_actions = next_online.argmax(dim=1, keepdim=True)
-            return q_values, self.q_net_target(next_obs).gather(1, next_actions).squeeze(1)
+            return self.q_net_target(next_obs).gather(1, next_actions).squeeze(1)
+
+    def _q_values_and_targets(self, obs: th.Tensor, next_obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
+        """Q(s, .) with gradient and the next-state values without."""
+        if self.target_mode == "target" or not self._convolutional:
+            return self.q_net(obs), self._next_state_values(next_obs)
+        q_values, next_online = self._online_q_values(obs, next_obs)
+        return q_values, self._next_state_values(next_obs, next_online)
+
+    def _dense_step(
+        self,
+        dense: DenseGradient,
+        obs: th.Tensor,
+        next_obs: th.Tensor,
+        actions: th.Tensor,
+        rewards: th.Tensor,
+        dones: th.Tensor,
+        discounts: th.Tensor | float,
+    ) -> tuple[th.Tensor, th.Tensor]:
+        """:meth:`_loss_and_accuracy` and its backward pass for a dense ReLU network, without autograd.
+
+        The gradients written are autograd's, bit for bit (:mod:`custom_policies.dqn.dense_step`).
+        """
+        with th.no_grad():
+            q_values, inputs = dense.forward(obs)
+            actions = actions.long()
+            targets = rewards + (1 - dones) * discounts * self._next_state_values(next_obs).reshape(-1, 1)
+            loss, grad = loss_and_grad(self.loss, q_values, actions, targets)
+            accuracy = keras_accuracy(q_values, actions, targets)
+            dense.backward(grad, inputs)
+        return loss, accuracy
 
     def _loss_and_accuracy(
         self,
@@ -278,23 +307,33 @@ class PaperDQN(ReportsStepMetrics, DQN):
             )
         return self._steps
 
+    def _dense_gradient(self) -> DenseGradient | None:
+        """The written-out backward pass where it applies (a dense ReLU network, eager, no clipping)."""
+        if self._dense is False:
+            layers = dense_layers(self.q_net) if not self.compile and self.max_grad_norm is None else None
+            self._dense = DenseGradient(layers) if layers is not None else None
+        return self._dense
+
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
         loss_step, optimizer_step = self._step_functions()
+        dense = self._dense_gradient()
         losses, accuracies = [], []
         for _ in range(gradient_steps):
             assert self.replay_buffer is not None, "train() runs after _setup_model"
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
             discounts = data.discounts if data.discounts is not None else self.gamma
-            loss, accuracy = loss_step(
-                data.observations, data.next_observations, data.actions, data.rewards, data.dones, discounts
-            )
-            # Gradients stay allocated (zeroed in place): no fresh gradient buffers at each step.
-            self.policy.optimizer.zero_grad(set_to_none=False)
-            loss.backward()
-            if self.max_grad_norm is not None:
-                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            batch = (data.observations, data.next_observations, data.actions, data.rewards, data.dones)
+            if dense is not None:  # gradients written in place, autograd's bit for bit
+                loss, accuracy = self._dense_step(dense, *batch, discounts)
+            else:
+                loss, accuracy = loss_step(*batch, discounts)
+                # Gradients stay allocated (zeroed in place): no fresh gradient buffers at each step.
+                self.policy.optimizer.zero_grad(set_to_none=False)
+                loss.backward()
+                if self.max_grad_norm is not None:
+                    th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
             optimizer_step()
             losses.append(loss.item())
             accuracies.append(accuracy.item())
