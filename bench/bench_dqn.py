@@ -8,8 +8,8 @@ with its ratio to SB3's. The harness rows count everything a run pays: torch.com
 disk cache after the warm-up), episodes.csv, TensorBoard events, model.zip.
 
 Rows:
-- harness: ddqn-initial as `make reproduce` runs it (algo.compile true);
-- harness eager: the same with algo.compile=false;
+- harness: ddqn-initial as `make reproduce` runs it (eager: the written-out dense backward);
+- harness compile: the same with algo.compile=true (torch.compile, its per-process compile included);
 - sb3: stable_baselines3.DQN, MlpPolicy, same settings (TensorBoard log and model.zip, as a run);
 - sbx: SBX's DQN (JAX), same settings, from the bench-only install in .bench-extra/ (`make
   bench-extra`); skipped, with a message, where that install is missing.
@@ -40,7 +40,7 @@ SETTINGS = {
     "gradient_steps": 1,
     "target_update_interval": 500,
 }
-SIDES = ("harness", "harness eager", "sb3", "sbx")
+SIDES = ("harness", "harness compile", "sb3", "sbx")
 
 
 def harness_rate(steps: int, seed: int, compile_step: bool) -> float:
@@ -51,7 +51,7 @@ def harness_rate(steps: int, seed: int, compile_step: bool) -> float:
     config = load_experiment("ddqn-initial", [*overrides, f"algo.compile={str(compile_step).lower()}"])
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
-        train(config, seed, Path(tmp) / "run", progress_bar=False)
+        train(config, seed, Path(tmp) / "run", progress_bar=False)  # episodes.csv, events, model.zip
         return steps / (time.perf_counter() - start)
 
 
@@ -107,7 +107,7 @@ def measure(side: str, steps: int, seed: int) -> float:
         return sb3_rate(steps, seed)
     if side == "sbx":
         return sbx_rate(steps, seed)
-    return harness_rate(steps, seed, compile_step=side == "harness")
+    return harness_rate(steps, seed, compile_step=side == "harness compile")
 
 
 def sbx_missing() -> str | None:

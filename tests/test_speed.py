@@ -9,6 +9,7 @@ import textwrap
 from pathlib import Path
 
 import numpy as np
+import pytest
 import torch as th
 from stable_baselines3.common.policies import BasePolicy
 
@@ -41,6 +42,32 @@ def test_mode_switch_is_skipped_only_when_nothing_changes():
     # PPO's categorical distribution is torch's, without argument checks
     distribution = policy.get_distribution(th.zeros(3, 4)).distribution
     assert isinstance(distribution, th.distributions.Categorical) and not distribution._validate_args
+
+
+@pytest.mark.parametrize(
+    ("experiment", "overrides"),
+    [
+        ("dqn-initial", ()),  # online target, keras_mse, RMSprop
+        ("ddqn-initial", ()),  # double
+        ("dqn-v2", ()),  # five hidden layers, Adam
+        ("ddqn-initial", ("algo.loss=mse",)),
+        ("ddqn-initial", ("algo.loss=huber", "algo.target_mode=double")),
+        ("dqn-initial", ("method=dqn-target", "algo.target_update_interval=500")),  # SB3's max over Q'
+        # SB3's target rule: max over a target network
+    ],
+)
+def test_written_out_backward_is_autogradss_bit_for_bit(experiment, overrides):
+    """The dense path's parameters after 300 gradient steps equal autograd's exactly."""
+    params, used = [], []
+    for dense in (True, False):
+        model = build(experiment, "policy.net_arch=[64, 32]", "algo.learning_starts=200", *overrides)
+        if not dense:
+            model._dense = None  # decided: autograd
+        model.learn(500)
+        used.append(model._dense is not None)
+        params.append(th.nn.utils.parameters_to_vector(model.policy.parameters()).detach())
+    assert used == [True, False]
+    assert th.equal(params[0], params[1])
 
 
 def test_compiled_step_trains_and_learns_the_same_loss_scale():
