@@ -11,7 +11,7 @@ INSTALL_LOCKED = $(PY) -m pip install -q -r $(LOCK) && $(PY) -m pip install -q -
 INSTALL_FREE = $(PY) -m pip install -q -e ".[$(EXTRAS)]"
 export SDL_VIDEODRIVER ?= dummy
 
-.PHONY: install lock test lint format postgres reproduce report tensorboard tune dashboard bench bench-pixels clean
+.PHONY: install lock test lint format postgres reproduce report tensorboard tune dashboard bench bench-extra bench-pixels clean
 
 $(VENV)/.installed: pyproject.toml $(wildcard $(LOCK))
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -70,8 +70,20 @@ $(VENV)/.dashboard: $(VENV)/.installed
 dashboard: $(VENV)/.dashboard
 	$(VENV)/bin/optuna-dashboard --host $(HOST) $(or $(STORAGE),runs/studies/$(STUDY)/journal.log)
 
+# The SBX (JAX) anchor of bench_dqn: the [bench] extra, installed beside .venv in $(BENCH_EXTRA)/ (never
+# into .venv, so neither `make lock` nor the harness sees JAX). sbx-rl without its SB3/torch
+# requirement (the bench's own SB3 and torch serve it), its JAX side held to the lock's shared versions.
+BENCH_EXTRA ?= .bench-extra
+$(BENCH_EXTRA)/.installed: $(VENV)/.installed
+	$(PY) -m pip install -q --target $(BENCH_EXTRA) --no-deps "sbx-rl==0.28.0"
+	$(PY) -m pip install -q --target $(BENCH_EXTRA) -c $(LOCK) "jax<0.12" flax optax tfp-nightly
+	touch $@
+
+bench-extra: $(BENCH_EXTRA)/.installed
+
 bench: install
 	$(PY) bench/bench_dqn.py
+	$(PY) bench/bench_speedup.py
 	$(PY) bench/bench_ppo.py
 	$(PY) bench/bench_tune.py
 	$(PY) bench/bench_pixels.py
@@ -80,4 +92,4 @@ bench-pixels: install
 	$(PY) bench/bench_pixels.py
 
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(BENCH_EXTRA) .pytest_cache .ruff_cache

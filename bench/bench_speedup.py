@@ -23,8 +23,8 @@ import tempfile
 from pathlib import Path
 
 from same_episodes import compare
+from worktree import BEFORE_SPEED_WORK, ROOT, checkout
 
-ROOT = Path(__file__).resolve().parent.parent
 EXPERIMENTS = ("ppo", "dqn-initial", "ddqn-initial", "dqn-v2")
 TRAINED = re.compile(r"trained in ([0-9.]+) s")
 
@@ -44,7 +44,11 @@ def train_wall(tree: Path, experiment: str, seed: int, run_dir: Path, extra: lis
 def main() -> int:
     raw = argparse.RawDescriptionHelpFormatter
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=raw)
-    parser.add_argument("--baseline", default="223dab9", help="the commit to compare with (default 223dab9)")
+    parser.add_argument(
+        "--baseline",
+        default=BEFORE_SPEED_WORK,
+        help=f"the commit to compare with (default {BEFORE_SPEED_WORK})",
+    )
     parser.add_argument(
         "--only", nargs="+", default=list(EXPERIMENTS), help="experiments (default: all four)"
     )
@@ -54,37 +58,28 @@ def main() -> int:
     )
     args = parser.parse_args()
     extra = [item for override in args.overrides for item in ("--set", override)]
-    with tempfile.TemporaryDirectory() as tmp:
-        baseline = Path(tmp) / "baseline"
-        subprocess.run(
-            ["git", "worktree", "add", "--detach", "-q", str(baseline), args.baseline], cwd=ROOT, check=True
-        )
-        try:
-            ratios: dict[str, list[float]] = {name: [] for name in args.only}
-            same = 0
-            for name in args.only:
-                for seed in range(args.seeds):
-                    sides = [("this tree", ROOT, extra), ("baseline", baseline, [])]
-                    walls = {}
-                    for label, tree, flags in sides if seed % 2 == 0 else sides[::-1]:
-                        walls[label] = train_wall(
-                            tree, name, seed, Path(tmp) / label / name / str(seed), flags
-                        )
-                    lines = compare(
-                        *(Path(tmp) / label / name / str(seed) for label in ("this tree", "baseline"))
-                    )
-                    identical = not any(line.startswith("DIFF") for line in lines)
-                    same += identical
-                    ratio = walls["this tree"] / walls["baseline"]
-                    ratios[name].append(ratio)
-                    print(
-                        f"{name:<13} seed {seed}: this tree {walls['this tree']:6.1f} s, baseline "
-                        f"{walls['baseline']:6.1f} s, ratio {ratio:.3f}; episodes "
-                        f"{'identical' if identical else 'differ: ' + '; '.join(lines)}",
-                        flush=True,
-                    )
-        finally:
-            subprocess.run(["git", "worktree", "remove", "--force", str(baseline)], cwd=ROOT, check=False)
+    with tempfile.TemporaryDirectory() as tmp, checkout(args.baseline) as baseline:
+        ratios: dict[str, list[float]] = {name: [] for name in args.only}
+        same = 0
+        for name in args.only:
+            for seed in range(args.seeds):
+                sides = [("this tree", ROOT, extra), ("baseline", baseline, [])]
+                walls = {}
+                for label, tree, flags in sides if seed % 2 == 0 else sides[::-1]:
+                    walls[label] = train_wall(tree, name, seed, Path(tmp) / label / name / str(seed), flags)
+                lines = compare(
+                    *(Path(tmp) / label / name / str(seed) for label in ("this tree", "baseline"))
+                )
+                identical = not any(line.startswith("DIFF") for line in lines)
+                same += identical
+                ratio = walls["this tree"] / walls["baseline"]
+                ratios[name].append(ratio)
+                print(
+                    f"{name:<13} seed {seed}: this tree {walls['this tree']:6.1f} s, baseline "
+                    f"{walls['baseline']:6.1f} s, ratio {ratio:.3f}; episodes "
+                    f"{'identical' if identical else 'differ: ' + '; '.join(lines)}",
+                    flush=True,
+                )
     print(f"median training wall time ratio, this tree / {args.baseline} (one torch thread):")
     for name, values in ratios.items():
         print(f"  {name:<13} {statistics.median(values):.3f}  ({len(values)} seeds)")

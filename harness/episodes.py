@@ -17,6 +17,10 @@ from harness.envs import frame_stack, make_env
 TEST_SEED_BASE = 1_000_000  # final test episodes (harness.evaluate)
 EVAL_SEED_BASE = 2_000_000  # periodic evaluations during training and tuning, disjoint from the test's
 MAX_TRAIN_SEED = TEST_SEED_BASE - 1
+# Training seeds (torch, env) of tuning: trials and the validation stage, disjoint from each other and
+# from the seeds `make reproduce` trains (0 .. --seeds - 1).
+TRIAL_SEED_BASE = 100_000
+VALIDATION_SEED_BASE = 200_000
 
 
 def held_out_seeds(episodes: int, base: int = TEST_SEED_BASE) -> list[int]:

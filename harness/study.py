@@ -10,11 +10,24 @@ A study file names a base experiment, the trial budget and evaluation schedule, 
         type: categorical
         choices: {adam: {policy.optimizer: adam}, rmsprop: {policy.optimizer: rmsprop}}
 
-Objective: the mean of the periodic greedy evaluation scores (5 episodes on evaluation seeds,
-disjoint from training and test seeds) at every ``eval_every`` env steps up to the budget. Once
-training stops (the stop-at-500 rule), the final model's evaluation fills the remaining slots. So
-500 is the best value, reached only by a trial that scores 500 from its first evaluation on; a trial
-that reaches 500 early and keeps it scores higher than one that gets there late.
+Objective: per training seed, the mean of the periodic greedy evaluation scores (5 episodes on
+evaluation seeds, disjoint from training and test seeds) at every ``eval_every`` env steps up to
+the budget. Once training stops (the stop-at-500 rule), the final model's evaluation fills the
+remaining slots. So 500 is the best value, reached only by a trial that scores 500 from its first
+evaluation on; a trial that reaches 500 early and keeps it scores higher than one that gets there
+late. A trial trains ``trial.seeds`` seeds (TRIAL_SEED_BASE + 0, 1, ...: disjoint from the seeds
+``make reproduce`` trains and from the validation seeds) and combines their values by
+``trial.aggregate``:
+
+- ``worst`` (the default): the lowest seed's value. The bar a tuned row must pass is every seed
+  solving CartPole, and a configuration fails it by its worst seed; the mean lets one lucky seed
+  carry an unstable configuration, which is how the 1-seed studies picked rows that solved 1-2 of
+  5 seeds.
+- ``mean``; ``mean_minus_std`` (the mean less one population standard deviation over the seeds).
+
+Pruning acts on every seed: at evaluation j of seed i the trial reports the aggregate of the
+finished seeds' values and seed i's running mean, at step i * n_evals + j, so the median rule
+compares trials at the same point of the same schedule.
 """
 
 from __future__ import annotations
@@ -28,6 +41,7 @@ import torch as th
 
 from harness.budget import PeriodicEval
 from harness.config import Experiment, find_yaml, load_raw, set_key, validate
+from harness.episodes import TRIAL_SEED_BASE
 from harness.errors import HarnessError
 from harness.methods import METHODS
 from harness.schema import is_number
@@ -35,6 +49,7 @@ from harness.yamlio import read_mapping
 
 STUDIES_DIR = Path(__file__).resolve().parent.parent / "studies"
 PARAM_TYPES = ("float", "int", "categorical")
+AGGREGATES = ("worst", "mean", "mean_minus_std")
 
 
 @dataclass(frozen=True)
@@ -47,6 +62,8 @@ class StudyDef:
     space: dict[str, dict[str, Any]]
     pruner: dict[str, int]
     source: str
+    seeds: int = 1
+    aggregate: str = "worst"
 
     @property
     def n_evals(self) -> int:
@@ -99,6 +116,14 @@ def load_study(method: str) -> StudyDef:
     for key in ("eval_every", "eval_episodes"):
         if not isinstance(trial.get(key), int) or trial[key] <= 0:
             raise HarnessError(f"{source}: trial.{key} must be a positive integer, got {trial.get(key)!r}")
+    unknown = set(trial) - {"budget", "eval_every", "eval_episodes", "seeds", "aggregate"}
+    if unknown:
+        raise HarnessError(f"{source}: unknown key trial.{sorted(unknown)[0]}")
+    seeds, how = trial.get("seeds", 1), trial.get("aggregate", "worst")
+    if not isinstance(seeds, int) or isinstance(seeds, bool) or seeds < 1:
+        raise HarnessError(f"{source}: trial.seeds must be a positive integer, got {seeds!r}")
+    if how not in AGGREGATES:
+        raise HarnessError(f"{source}: trial.aggregate must be one of {', '.join(AGGREGATES)}, got {how!r}")
     if not isinstance(data["space"], dict) or not data["space"]:
         raise HarnessError(f"{source}: space must be a non-empty mapping of parameters")
     for name, spec in data["space"].items():
@@ -112,6 +137,8 @@ def load_study(method: str) -> StudyDef:
         data["space"],
         data.get("pruner", {}),
         source,
+        seeds,
+        how,
     )
     build_config(study, {name: _first_choice(spec) for name, spec in study.space.items()})  # keys must exist
     return study
@@ -177,15 +204,41 @@ def objective_value(results: list[dict[str, float]], n_evals: int) -> float:
     return sum(means + [means[-1]] * (n_evals - len(means))) / n_evals
 
 
+def aggregate(values: list[float], how: str) -> float:
+    """The seeds' values combined: ``worst`` (min), ``mean`` or ``mean_minus_std`` (population std)."""
+    if not values:
+        return 0.0
+    mean = sum(values) / len(values)
+    if how == "worst":
+        return min(values)
+    if how == "mean":
+        return mean
+    if how == "mean_minus_std":
+        return mean - (sum((v - mean) ** 2 for v in values) / len(values)) ** 0.5
+    raise ValueError(f"aggregate must be one of {AGGREGATES}, got {how!r}")
+
+
+def trial_seeds(count: int) -> list[int]:
+    """The training seeds of every trial: TRIAL_SEED_BASE + 0 .. count - 1."""
+    return [TRIAL_SEED_BASE + index for index in range(count)]
+
+
 def parameters_finite(model: Any) -> bool:
     return all(bool(th.isfinite(p).all()) for p in model.policy.parameters())
 
 
 class TrialGuard:
-    """PeriodicEval's ``on_result`` in a trial: stop on NaN/inf parameters; report and prune if asked."""
+    """PeriodicEval's ``on_result`` in a trial: stop on NaN/inf parameters; report and prune.
 
-    def __init__(self, trial: optuna.Trial, report: bool) -> None:
-        self.trial, self.report = trial, report
+    :param trial: the Optuna trial.
+    :param finished: the values of the trial's seeds already trained.
+    :param seed_index: which of the trial's seeds this is (its reports start at seed_index * n_evals).
+    :param study: the study definition (schedule length and aggregate).
+    """
+
+    def __init__(self, trial: optuna.Trial, finished: list[float], seed_index: int, study: StudyDef) -> None:
+        self.trial, self.finished, self.study = trial, list(finished), study
+        self.offset = seed_index * study.n_evals
         self.means: list[float] = []
         self.reason: str | None = None
 
@@ -194,23 +247,30 @@ class TrialGuard:
             self.reason = f"non-finite network parameters (loss went NaN/inf) by step {result['timesteps']}"
             return False
         self.means.append(result["mean"])
-        if self.report:
-            step = len(self.means)
-            self.trial.report(sum(self.means) / step, step)
-            if self.trial.should_prune():
-                self.reason = f"pruned by the median rule at evaluation {step}"
-                return False
+        step = len(self.means)
+        if step > self.study.n_evals:
+            return True  # the final evaluation after the schedule: no report
+        running = sum(self.means) / step
+        self.trial.report(aggregate([*self.finished, running], self.study.aggregate), self.offset + step)
+        if self.trial.should_prune():
+            self.reason = f"pruned by the median rule at evaluation {self.offset + step}"
+            return False
         return True
 
 
 def run_trial(study: StudyDef, trial: optuna.Trial, trials_dir: Path, seeds: list[int]) -> float:
-    """Train the trial's config on each seed with periodic evaluations; prune on the first seed."""
+    """Train the trial's config on each seed with periodic evaluations; the seeds' aggregate.
+
+    Each seed's value goes into the trial's user attribute ``seed_values`` as soon as it is known
+    (trials.csv has it as a column); pruning acts on every seed (:class:`TrialGuard`).
+    """
     from harness.train import train
 
     config = build_config(study, suggest(trial, study.space), f"{study.method}-trial-{trial.number}")
-    values = []
+    trial.set_user_attr("seeds", list(seeds))
+    values: list[float] = []
     for index, seed in enumerate(seeds):
-        guard = TrialGuard(trial, report=index == 0)
+        guard = TrialGuard(trial, values, index, study)
         evaluation = PeriodicEval(config, study.eval_every, study.eval_episodes, on_result=guard, final=True)
         run_dir = trials_dir / f"trial-{trial.number}" / f"seed-{seed}"
         train(config, seed, run_dir, force=True, progress_bar=False, callbacks=[evaluation])
@@ -218,4 +278,5 @@ def run_trial(study: StudyDef, trial: optuna.Trial, trials_dir: Path, seeds: lis
             trial.set_user_attr("reason", guard.reason)
             raise optuna.TrialPruned(guard.reason)
         values.append(objective_value(evaluation.results, study.n_evals))
-    return sum(values) / len(values)
+        trial.set_user_attr("seed_values", [round(value, 3) for value in values])
+    return aggregate(values, study.aggregate)

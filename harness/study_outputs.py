@@ -10,7 +10,7 @@ from typing import Any
 
 import optuna
 from optuna.exceptions import ExperimentalWarning
-from optuna.trial import TrialState
+from optuna.trial import FrozenTrial, TrialState
 
 from harness.rundir import write_atomic
 from harness.study import StudyDef, overrides_for, trial_raw
@@ -51,18 +51,35 @@ def write_outputs(study: optuna.Study, study_def: StudyDef, study_dir: Path) -> 
         plt.close("all")
     best = study.best_trial
     assert best.value is not None, "a complete trial has a value"
-    config = trial_raw(study_def, best.params)
-    config["description"] = f"{study_def.method} tuned: study {study.study_name}, trial {best.number}"
+    if not (study_dir / "validation.md").is_file():  # a validated choice (harness.validation) stands
+        write_atomic(study_dir / "best.yaml", dump_yaml(tuned_experiment(study, study_def, best)))
+    return {"trial": best.number, "value": best.value}
+
+
+def tuned_experiment(
+    study: optuna.Study, study_def: StudyDef, trial: FrozenTrial, validation: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """The experiment YAML mapping of ``trial``: the tuned group, its baselines and its provenance.
+
+    :param validation: the validation stage's record of this trial (seeds, test means), if any.
+    """
+    config = trial_raw(study_def, trial.params)
+    config["description"] = f"{study_def.method} tuned: study {study.study_name}, trial {trial.number}"
     config["paper_score"] = None
     config["group"] = "tuned"
     config["baselines"] = [study_def.base]
-    config["provenance"] = {
+    provenance: dict[str, Any] = {
         "study": study.study_name,
-        "trial": best.number,
-        "value": round(float(best.value), 3),
+        "trial": trial.number,
+        "value": round(float(trial.value or 0.0), 3),
         "date": datetime.date.today().isoformat(),
         "study_file": Path(study_def.source).name,
-        "params": {k: v for k, v in overrides_for(study_def, best.params).items()},
+        "params": {k: v for k, v in overrides_for(study_def, trial.params).items()},
     }
-    write_atomic(study_dir / "best.yaml", dump_yaml(config))
-    return {"trial": best.number, "value": best.value}
+    if "seed_values" in trial.user_attrs:
+        provenance["trial_seeds"] = trial.user_attrs.get("seeds")
+        provenance["trial_seed_values"] = trial.user_attrs["seed_values"]
+    if validation is not None:
+        provenance["validation"] = validation
+    config["provenance"] = provenance
+    return config

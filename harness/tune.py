@@ -27,7 +27,7 @@ from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.pool import Event, Task, run_tasks, threads_per_worker
 from harness.rundir import RUNS_DIR
 from harness.storage import open_storage, redact
-from harness.study import StudyDef, load_study, run_trial
+from harness.study import StudyDef, load_study, run_trial, trial_seeds
 from harness.study_outputs import FINISHED, write_outputs
 
 CAUGHT = (ValueError, RuntimeError, FloatingPointError)  # e.g. NaN logits in a distribution
@@ -43,7 +43,8 @@ class TuneSettings:
     jobs: int = 1
     storage: str | None = None
     study_name: str | None = None
-    seeds_per_trial: int = 1
+    seeds_per_trial: int | None = None  # None: the study file's trial.seeds
+    validate: int = 0  # then retrain the top N trials on the validation seeds (harness.validation)
     sampler_seed: int = 0
     heartbeat: int = 10
     grace: int = 30
@@ -52,8 +53,14 @@ class TuneSettings:
     ray: str | None = None  # a Ray cluster address: the --jobs workers run as tasks there
 
     def __post_init__(self) -> None:
-        if self.trials < 1 or self.jobs < 1 or self.seeds_per_trial < 1:
+        if (
+            self.trials < 1
+            or self.jobs < 1
+            or (self.seeds_per_trial is not None and self.seeds_per_trial < 1)
+        ):
             raise HarnessError("--trials, --jobs and --seeds-per-trial must be at least 1")
+        if self.validate < 0:
+            raise HarnessError(f"--validate must be 0 (none) or more trials, got {self.validate}")
 
     @property
     def name(self) -> str:
@@ -74,6 +81,7 @@ class StudyOutcome:
     wall_s: float
     best: dict[str, Any] | None
     failures: list[str]
+    validated: dict[str, Any] | None = None
 
 
 def finished_count(study: optuna.Study) -> int:
@@ -114,8 +122,9 @@ def worker(settings: TuneSettings, index: int) -> None:
     remaining = settings.trials - finished_count(study)
     if remaining <= 0:
         return
+    seeds = trial_seeds(settings.seeds_per_trial or study_def.seeds)
     study.optimize(
-        _objective(study_def, settings.study_dir / "trials", list(range(settings.seeds_per_trial))),
+        _objective(study_def, settings.study_dir / "trials", seeds),
         n_trials=remaining if settings.jobs == 1 else None,
         timeout=settings.timeout,
         callbacks=[optuna.study.MaxTrialsCallback(settings.trials, states=FINISHED)],
@@ -183,7 +192,21 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
     trials = study.get_trials(deepcopy=False)
     counts = {state.name.lower(): sum(t.state == state for t in trials) for state in TrialState}
     best = write_outputs(study, study_def, settings.study_dir)
-    return StudyOutcome(finished_count(study), counts, time.perf_counter() - start, best, failures)
+    validated = None
+    if settings.validate and not failures:
+        from harness.validation import choose, validate
+
+        candidates = validate(
+            study, study_def, settings.study_dir, settings.validate, settings.jobs, settings.progress
+        )
+        chosen = choose(candidates)
+        validated = {
+            "trial": chosen.trial,
+            "scores": chosen.scores,
+            "worst": chosen.worst,
+            "mean": chosen.mean,
+        }
+    return StudyOutcome(finished_count(study), counts, time.perf_counter() - start, best, failures, validated)
 
 
 def parser() -> ArgumentParser:
@@ -200,7 +223,19 @@ def parser() -> ArgumentParser:
         "--storage", help="Optuna storage URL (default: a journal file under runs/studies/NAME)"
     )
     parser.add_argument("--study-name", help="study name (default: METHOD)")
-    parser.add_argument("--seeds-per-trial", type=int, default=1, help="training seeds per trial (default 1)")
+    parser.add_argument(
+        "--seeds-per-trial", type=int, help="training seeds per trial (default: the study file's trial.seeds)"
+    )
+    parser.add_argument(
+        "--validate",
+        type=int,
+        nargs="?",
+        const=5,
+        default=0,
+        metavar="N",
+        help="after the study, retrain the top N complete trials (5 if N is left out) on 5 fresh seeds, "
+        "test each, and write best.yaml from the one with the best worst seed",
+    )
     parser.add_argument("--sampler-seed", type=int, default=0, help="TPE seed (worker i uses seed + i)")
     parser.add_argument(
         "--heartbeat", type=int, default=10, help="RDB heartbeat interval, seconds (default 10)"
@@ -229,7 +264,14 @@ def main(argv: list[str] | None = None) -> int:
         f"{outcome.finished} finished ({counts['complete']} complete, {counts['pruned']} pruned, "
         f"{counts['fail']} failed) in {outcome.wall_s:.0f} s"
     )
-    if outcome.best:
+    if outcome.validated:
+        chosen = outcome.validated
+        scores = " ".join(f"{score:.1f}" for score in chosen["scores"])
+        print(
+            f"validated: trial {chosen['trial']} test means {scores} (worst {chosen['worst']:.1f}) -> "
+            f"{settings.study_dir / 'best.yaml'}; table in {settings.study_dir / 'validation.md'}"
+        )
+    elif outcome.best:
         best = outcome.best
         print(f"best: trial {best['trial']} value {best['value']:.2f} -> {settings.study_dir / 'best.yaml'}")
     for failure in outcome.failures:

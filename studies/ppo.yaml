@@ -5,6 +5,10 @@ trial:
   budget: {timesteps: 40000, eval_stop: {every: 2000, episodes: 10, score: 500}}
   eval_every: 4000
   eval_episodes: 5
+  # 3 training seeds a trial (100000-100002), scored by the worst: one lucky seed no longer carries a
+  # configuration (the 1-seed studies of 2026-12-12 picked rows that solved 1-2 of 5 new seeds).
+  seeds: 3
+  aggregate: worst
 pruner: {n_startup_trials: 5, n_warmup_steps: 2}
 space:
   algo.learning_rate: {type: float, low: 1.0e-4, high: 3.0e-3, log: true}

@@ -1,0 +1,144 @@
+"""The validation stage of a study (``harness.tune METHOD --validate N``): the top trials on fresh seeds.
+
+A trial's value comes from a few training seeds and short evaluations, so the best value is partly
+luck. Here the N best complete trials are each retrained on ``VALIDATION_SEEDS`` (disjoint from the
+trial seeds and from the seeds ``make reproduce`` trains) with the trial's budget, and tested on the
+100 held-out test episodes, as a reproduce run is. The configuration kept is the one whose worst
+validation seed is best (ties: the higher mean): the bar a tuned row must pass is every seed solving
+CartPole. Run folders go to runs/studies/NAME/validation/trial-K/seed-S and are resumed like
+``make reproduce``'s (a finished run is kept, a killed one restarted). Outputs beside the study's:
+validation.csv, validation.md and best.yaml, whose provenance carries the per-seed test means.
+"""
+
+from __future__ import annotations
+
+import statistics
+from dataclasses import dataclass
+from pathlib import Path
+
+import optuna
+from optuna.trial import FrozenTrial, TrialState
+
+from harness.episodes import VALIDATION_SEED_BASE
+from harness.progress import Budget
+from harness.rundata import read_test
+from harness.rundir import is_finished, write_atomic
+from harness.study import StudyDef, trial_raw
+from harness.study_outputs import tuned_experiment
+from harness.yamlio import dump_yaml
+
+VALIDATION_SEEDS = tuple(VALIDATION_SEED_BASE + index for index in range(5))
+SOLVED = 475.0  # gymnasium's reward_threshold for CartPole-v1
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One validated trial: its study value and its test mean on each validation seed."""
+
+    trial: int
+    value: float
+    scores: tuple[float, ...]
+
+    @property
+    def worst(self) -> float:
+        return min(self.scores)
+
+    @property
+    def mean(self) -> float:
+        return statistics.fmean(self.scores)
+
+    @property
+    def solved(self) -> int:
+        return sum(score >= SOLVED for score in self.scores)
+
+
+def top_trials(study: optuna.Study, count: int) -> list[FrozenTrial]:
+    """The ``count`` complete trials with the highest values (ties: the earlier trial)."""
+    complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
+    return sorted(complete, key=lambda t: (-(t.value or 0.0), t.number))[:count]
+
+
+def choose(candidates: list[Candidate]) -> Candidate:
+    """The robust choice: the best worst seed, then the best mean, then the best study value."""
+    return max(candidates, key=lambda c: (c.worst, c.mean, c.value))
+
+
+def validate(
+    study: optuna.Study, study_def: StudyDef, study_dir: Path, count: int, jobs: int, progress: bool = True
+) -> list[Candidate]:
+    """Train and test the top ``count`` trials on every validation seed (resumable); write the outputs."""
+    from harness.reproduce import Job, run_jobs
+
+    folder = study_dir / "validation"
+    trials = top_trials(study, count)
+    jobs_todo: list[Job] = []
+    for trial in trials:
+        experiment = folder / f"trial-{trial.number}.yaml"
+        text = dump_yaml(trial_raw(study_def, trial.params))
+        if not experiment.is_file() or experiment.read_text() != text:
+            folder.mkdir(parents=True, exist_ok=True)
+            write_atomic(experiment, text)
+        for seed in VALIDATION_SEEDS:
+            run_dir = folder / f"trial-{trial.number}" / f"seed-{seed}"
+            if not is_finished(run_dir):
+                counted = Budget("timesteps", int(study_def.budget["timesteps"]))
+                jobs_todo.append(Job(str(experiment), seed, run_dir, estimate_s=60.0, budget=counted))
+    if jobs_todo:
+        print(f"validation: {len(jobs_todo)} runs ({len(trials)} trials x {len(VALIDATION_SEEDS)} seeds)")
+        failures = run_jobs(
+            jobs_todo, min(jobs, len(jobs_todo)), {j.key: j.estimate_s for j in jobs_todo}, progress
+        )
+        if failures:
+            raise RuntimeError(f"validation runs failed: {'; '.join(failures[:3])}")
+    candidates = [
+        Candidate(
+            trial.number,
+            float(trial.value or 0.0),
+            tuple(
+                float(read_test(folder / f"trial-{trial.number}" / f"seed-{seed}" / "test.json")["mean"])
+                for seed in VALIDATION_SEEDS
+            ),
+        )
+        for trial in trials
+    ]
+    write_validation(study, study_def, study_dir, candidates)
+    return candidates
+
+
+def write_validation(
+    study: optuna.Study, study_def: StudyDef, study_dir: Path, candidates: list[Candidate]
+) -> None:
+    """validation.csv, validation.md and best.yaml (the chosen trial, its validation scores kept)."""
+    seeds = " ".join(f"seed_{seed}" for seed in VALIDATION_SEEDS).split()
+    lines = [",".join(["trial", "value", *seeds, "mean", "worst", "solved"])]
+    table = [
+        f"| trial | study value | test mean per validation seed ({', '.join(map(str, VALIDATION_SEEDS))}) "
+        f"| mean | worst | seeds >= {SOLVED:g} |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    best = choose(candidates)
+    for c in candidates:
+        lines.append(
+            ",".join(map(str, [c.trial, round(c.value, 3), *c.scores, round(c.mean, 3), c.worst, c.solved]))
+        )
+        mark = " (chosen)" if c is best else ""
+        table.append(
+            f"| {c.trial}{mark} | {c.value:.1f} | {' '.join(f'{s:.1f}' for s in c.scores)} | {c.mean:.1f} "
+            f"| {c.worst:.1f} | {c.solved}/{len(c.scores)} |"
+        )
+    write_atomic(study_dir / "validation.csv", "\n".join(lines) + "\n")
+    header = (
+        f"# Validation of study {study.study_name}\n\nThe top {len(candidates)} complete trials, each "
+        f"retrained on {len(VALIDATION_SEEDS)} fresh seeds with the trial budget and tested on 100 "
+        "held-out episodes; chosen by the worst seed, then the mean.\n\n"
+    )
+    write_atomic(study_dir / "validation.md", header + "\n".join(table) + "\n")
+    trial = study.trials[best.trial]
+    validation = {
+        "seeds": list(VALIDATION_SEEDS),
+        "test_means": list(best.scores),
+        "worst": best.worst,
+        "mean": round(best.mean, 3),
+        "candidates": len(candidates),
+    }
+    write_atomic(study_dir / "best.yaml", dump_yaml(tuned_experiment(study, study_def, trial, validation)))

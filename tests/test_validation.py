@@ -1,0 +1,116 @@
+"""Robust tuning (issue 11): multi-seed trials, their aggregate and pruning, and the validation stage."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import optuna
+import pytest
+from optuna.trial import TrialState
+
+from harness.config import load_experiment
+from harness.episodes import TEST_SEED_BASE, held_out_seeds
+from harness.rundata import read_test
+from harness.study import aggregate, load_study, run_trial, trial_seeds
+from harness.tune import TuneSettings, run_study
+from harness.validation import VALIDATION_SEEDS, Candidate, choose
+from harness.yamlio import read_mapping
+
+DATA = Path(__file__).parent / "data"
+TINY = str(DATA / "tiny-study.yaml")
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_seed_aggregates_on_hand_computed_values():
+    values = [500.0, 400.0, 300.0]
+    assert aggregate(values, "worst") == 300.0
+    assert aggregate(values, "mean") == 400.0
+    # population std: sqrt((100^2 + 0 + 100^2) / 3) = 81.6497
+    assert aggregate(values, "mean_minus_std") == pytest.approx(400.0 - 81.6497, abs=1e-3)
+    assert aggregate([250.0], "mean_minus_std") == 250.0 and aggregate([], "worst") == 0.0
+
+
+def test_validation_picks_the_robust_configuration_over_the_lucky_one():
+    lucky = Candidate(trial=3, value=500.0, scores=(500.0, 500.0, 500.0, 500.0, 120.0))  # mean 424
+    robust = Candidate(trial=7, value=455.0, scores=(490.0, 481.5, 500.0, 478.0, 495.0))  # mean 488.9
+    steady_but_low = Candidate(trial=9, value=470.0, scores=(440.0, 441.0, 442.0, 443.0, 444.0))
+    assert choose([lucky, robust, steady_but_low]) is robust
+    assert robust.worst == 478.0 and robust.solved == 5 and lucky.solved == 4
+
+
+def test_trial_validation_reproduce_and_test_seeds_are_disjoint():
+    trial, validation = set(trial_seeds(10)), set(VALIDATION_SEEDS)
+    reproduce = set(range(100))  # make reproduce trains seeds 0 .. --seeds - 1
+    test_episodes = set(held_out_seeds(100))  # the test episodes' reset seeds
+    assert not trial & validation and not (trial | validation) & reproduce
+    assert min(test_episodes) == TEST_SEED_BASE and not (trial | validation | reproduce) & test_episodes
+
+
+def test_a_multi_seed_trial_reports_over_every_seed_and_keeps_each_value(tmp_path):
+    study_def = load_study(TINY)
+    study = optuna.create_study(direction="maximize", pruner=optuna.pruners.NopPruner())
+    study.enqueue_trial(
+        {"algo.learning_rate": 1e-3, "algo.learning_starts": 100, "policy.net_arch": "16", "optimizer": "adam"}
+    )
+    seeds = trial_seeds(2)
+    study.optimize(lambda trial: run_trial(study_def, trial, tmp_path, seeds), n_trials=1)
+    trial = study.trials[0]
+    assert trial.state == TrialState.COMPLETE
+    values = trial.user_attrs["seed_values"]
+    assert trial.user_attrs["seeds"] == seeds and len(values) == 2
+    assert trial.value == pytest.approx(min(values), abs=1e-3)  # the default aggregate: the worst seed
+    # reports cover both seeds' schedules: steps 1..n_evals for the first, n_evals+1..2*n_evals next
+    assert sorted(trial.intermediate_values) == list(range(1, 2 * study_def.n_evals + 1))
+    for seed in seeds:
+        assert read_mapping(tmp_path / f"trial-0/seed-{seed}/config.yaml")["seed"] == seed
+
+
+def test_validation_stage_trains_the_top_trials_on_fresh_seeds_and_writes_best_yaml(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    outcome = run_study(TuneSettings(TINY, trials=2, seeds_per_trial=1, validate=1, progress=False, pruner="none"))
+    assert outcome.failures == [] and outcome.validated is not None
+    out = tmp_path / "runs" / "studies" / "tiny-study"
+    study = optuna.load_study(
+        study_name="tiny-study",
+        storage=optuna.storages.JournalStorage(
+            optuna.storages.journal.JournalFileBackend(str(out / "journal.log"))
+        ),
+    )
+    top = max(study.get_trials(states=(TrialState.COMPLETE,)), key=lambda t: t.value)
+    runs = [out / "validation" / f"trial-{top.number}" / f"seed-{seed}" for seed in VALIDATION_SEEDS]
+    scores = [read_test(run / "test.json")["mean"] for run in runs]
+    assert all(len(read_test(run / "test.json")["scores"]) == 100 for run in runs)  # the full test
+    assert [read_mapping(run / "config.yaml")["seed"] for run in runs] == list(VALIDATION_SEEDS)
+    best = load_experiment(str(out / "best.yaml"))
+    assert best.provenance is not None and best.provenance["trial"] == top.number
+    assert best.provenance["validation"]["test_means"] == scores
+    assert best.provenance["validation"]["worst"] == min(scores)
+    rows = (out / "validation.csv").read_text().strip().splitlines()
+    assert len(rows) == 2 and rows[1].startswith(f"{top.number},")
+    assert "(chosen)" in (out / "validation.md").read_text()
+
+
+def test_validation_resumes_after_a_kill(tmp_path):
+    """Kill the study's process during validation; the same command keeps the finished runs."""
+    command = [sys.executable, "-m", "harness.tune", TINY, "--trials", "1", "--validate", "1", "--no-progress"]
+    env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(ROOT)}
+    first = subprocess.Popen(command, cwd=tmp_path, env=env, start_new_session=True)
+    folder = tmp_path / "runs" / "studies" / "tiny-study" / "validation"
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and not list(folder.glob("trial-*/seed-*/test.json")):
+        time.sleep(0.2)
+    os.killpg(first.pid, signal.SIGKILL)
+    first.wait()
+    done = sorted(folder.glob("trial-*/seed-*/test.json"))
+    assert 1 <= len(done) < len(VALIDATION_SEEDS), "killed in the middle of the validation runs"
+    kept = {path: path.stat().st_mtime_ns for path in done}
+    second = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    assert second.returncode == 0, second.stderr[-2000:]
+    assert all(path.stat().st_mtime_ns == mtime for path, mtime in kept.items())  # not retrained
+    assert len(list(folder.glob("trial-*/seed-*/test.json"))) == len(VALIDATION_SEEDS)
+    assert "validated: trial 0" in second.stdout
