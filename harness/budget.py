@@ -30,7 +30,7 @@ def budget_callbacks(config: Experiment) -> tuple[int, list[BaseCallback]]:
     if budget.stop_score:
         callbacks.append(StopOnScore(budget.stop_score))
     if stop := budget.eval_stop:
-        callbacks.append(StopOnEvalScore(config, stop.every, stop.episodes, stop.score))
+        callbacks.append(StopOnEvalScore(config, stop.every, stop.episodes, stop.score, stop.consecutive))
     return total, callbacks
 
 
@@ -134,7 +134,16 @@ class PeriodicEval(BaseCallback):
 
 
 class StopOnEvalScore(PeriodicEval):
-    """Stop once a periodic greedy evaluation (on evaluation seeds) reaches ``score``: a validated stop."""
+    """Stop once ``consecutive`` periodic greedy evaluations in a row (on evaluation seeds) reach
+    ``score``: a validated stop, which a lucky evaluation alone cannot pass when ``consecutive`` > 1."""
 
-    def __init__(self, config: Experiment, every: int, episodes: int, score: float) -> None:
-        super().__init__(config, every, episodes, on_result=lambda result, _model: result["mean"] < score)
+    def __init__(
+        self, config: Experiment, every: int, episodes: int, score: float, consecutive: int = 1
+    ) -> None:
+        self.streak = 0
+
+        def keep_training(result: dict[str, float], _model: BaseAlgorithm) -> bool:
+            self.streak = self.streak + 1 if result["mean"] >= score else 0
+            return self.streak < consecutive
+
+        super().__init__(config, every, episodes, on_result=keep_training)

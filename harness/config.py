@@ -41,11 +41,13 @@ class EnvSpec:
 
 @dataclass(frozen=True)
 class EvalStop:
-    """Stop once ``episodes`` greedy evaluation episodes, every ``every`` env steps, average ``score``."""
+    """Stop once ``episodes`` greedy evaluation episodes, every ``every`` env steps, average ``score``
+    at ``consecutive`` evaluations in a row (1: the first one that does)."""
 
     every: int
     episodes: int
     score: float
+    consecutive: int = 1
 
 
 @dataclass(frozen=True)
@@ -127,7 +129,11 @@ def _budget(section: Mapping[str, Any]) -> Budget:
     """The budget section (an experiment's, or a config.yaml's) as a Budget."""
     values = dict(section)
     stop = values.pop("eval_stop", None)
-    eval_stop = EvalStop(int(stop["every"]), int(stop["episodes"]), stop["score"]) if stop else None
+    eval_stop = (
+        EvalStop(int(stop["every"]), int(stop["episodes"]), stop["score"], int(stop.get("consecutive", 1)))
+        if stop
+        else None
+    )
     return Budget(**values, eval_stop=eval_stop)
 
 

@@ -115,11 +115,15 @@ SECTION_RULES: dict[str, dict[str, Rule]] = {
                 v is None
                 or (
                     isinstance(v, dict)
-                    and set(v) == {"every", "episodes", "score"}
+                    and {"every", "episodes", "score"}
+                    <= set(v)
+                    <= {"every", "episodes", "score", "consecutive"}
                     and all(is_number(x) and x > 0 for x in v.values())
+                    and _positive_int(v.get("consecutive", 1))
                 )
             ),
-            "null or {every: env steps, episodes: N, score: S} (stop once a greedy evaluation reaches S)",
+            "null or {every: env steps, episodes: N, score: S, consecutive: K (optional, default 1)} "
+            "(stop once K greedy evaluations in a row reach S)",
         ),
     },
     "test": {

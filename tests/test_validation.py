@@ -15,6 +15,7 @@ from optuna.trial import TrialState
 
 from harness.config import load_experiment
 from harness.episodes import TEST_SEED_BASE, held_out_seeds
+from harness.errors import HarnessError
 from harness.rundata import read_test
 from harness.study import aggregate, load_study, run_trial, trial_seeds
 from harness.tune import TuneSettings, run_study
@@ -55,7 +56,12 @@ def test_a_multi_seed_trial_reports_over_every_seed_and_keeps_each_value(tmp_pat
     study_def = load_study(TINY)
     study = optuna.create_study(direction="maximize", pruner=optuna.pruners.NopPruner())
     study.enqueue_trial(
-        {"algo.learning_rate": 1e-3, "algo.learning_starts": 100, "policy.net_arch": "16", "optimizer": "adam"}
+        {
+            "algo.learning_rate": 1e-3,
+            "algo.learning_starts": 100,
+            "policy.net_arch": "16",
+            "optimizer": "adam",
+        }
     )
     seeds = trial_seeds(2)
     study.optimize(lambda trial: run_trial(study_def, trial, tmp_path, seeds), n_trials=1)
@@ -72,7 +78,9 @@ def test_a_multi_seed_trial_reports_over_every_seed_and_keeps_each_value(tmp_pat
 
 def test_validation_stage_trains_the_top_trials_on_fresh_seeds_and_writes_best_yaml(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    outcome = run_study(TuneSettings(TINY, trials=2, seeds_per_trial=1, validate=1, progress=False, pruner="none"))
+    outcome = run_study(
+        TuneSettings(TINY, trials=2, seeds_per_trial=1, validate=1, progress=False, pruner="none")
+    )
     assert outcome.failures == [] and outcome.validated is not None
     out = tmp_path / "runs" / "studies" / "tiny-study"
     study = optuna.load_study(
@@ -97,7 +105,17 @@ def test_validation_stage_trains_the_top_trials_on_fresh_seeds_and_writes_best_y
 
 def test_validation_resumes_after_a_kill(tmp_path):
     """Kill the study's process during validation; the same command keeps the finished runs."""
-    command = [sys.executable, "-m", "harness.tune", TINY, "--trials", "1", "--validate", "1", "--no-progress"]
+    command = [
+        sys.executable,
+        "-m",
+        "harness.tune",
+        TINY,
+        "--trials",
+        "1",
+        "--validate",
+        "1",
+        "--no-progress",
+    ]
     env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(ROOT)}
     first = subprocess.Popen(command, cwd=tmp_path, env=env, start_new_session=True)
     folder = tmp_path / "runs" / "studies" / "tiny-study" / "validation"
@@ -114,3 +132,29 @@ def test_validation_resumes_after_a_kill(tmp_path):
     assert all(path.stat().st_mtime_ns == mtime for path, mtime in kept.items())  # not retrained
     assert len(list(folder.glob("trial-*/seed-*/test.json"))) == len(VALIDATION_SEEDS)
     assert "validated: trial 0" in second.stdout
+
+
+def test_eval_stop_needs_consecutive_passing_evaluations():
+    from harness.budget import StopOnEvalScore
+
+    config = load_experiment(
+        "dqn-zoo", ["budget.eval_stop={every: 1000, episodes: 10, score: 500, consecutive: 3}"]
+    )
+    stop = config.budget.eval_stop
+    assert stop is not None and stop.consecutive == 3
+    rule = StopOnEvalScore(config, stop.every, stop.episodes, stop.score, stop.consecutive)
+    assert rule.on_result is not None
+    means = [500.0, 480.0, 500.0, 500.0, 500.0]  # one lucky 500, a miss, then three in a row
+    keep = [
+        rule.on_result({"timesteps": 1000.0 * i, "wall_s": 0.0, "mean": m}, None) for i, m in enumerate(means)
+    ]
+    assert keep == [True, True, True, True, False]
+    assert (
+        load_experiment(
+            "dqn-zoo", ["budget.eval_stop={every: 1000, episodes: 10, score: 500}"]
+        ).budget.eval_stop.consecutive
+        == 1
+    )
+    for bad in ("consecutive: 0", "consecutive: 1.5", "patience: 2"):
+        with pytest.raises(HarnessError, match="budget.eval_stop must be"):
+            load_experiment("dqn-zoo", [f"budget.eval_stop={{every: 1000, episodes: 10, score: 500, {bad}}}"])

@@ -130,7 +130,7 @@ class PaperDQN(ReportsStepMetrics, DQN):
         self._steps: tuple[CompiledStep[..., tuple[th.Tensor, th.Tensor]], CompiledStep[[], Any]] | None = (
             None
         )
-        self._dense: DenseGradient | None | Literal[False] = False  # False: not decided yet
+        self._dense: DenseGradient | Literal[False] | None = False  # False: not decided yet
         self._convolutional = any(isinstance(m, nn.Conv2d) for m in self.policy.modules())
         if self._convolutional and self.channels_last:
             # Module.to accepts memory_format at runtime (torch docs), but its typed overloads omit it.
