@@ -2,9 +2,10 @@
 method: dueling-ddqn
 base: dueling-initial
 trial:
-  # Trials stop once 10 greedy evaluation episodes all score 500 (a validated stop, unlike the
-  # paper's first-500-training-episode rule, whose models are often unstable).
-  budget: {timesteps: 20000, stop_score: null, eval_stop: {every: 1000, episodes: 10, score: 500}}
+  # Trials stop once three evaluations in a row of 10 greedy episodes average 500 (a validated stop,
+  # unlike the paper's first-500-training-episode rule; bench/bench_stop_rule.py: a single such
+  # evaluation stopped 1 of 5 dqn-zoo seeds on a policy that then tested 464.1, three in a row none).
+  budget: {timesteps: 20000, stop_score: null, eval_stop: {every: 1000, episodes: 10, score: 500, consecutive: 3}}
   eval_every: 2000            # 10 evaluations per trial: the median pruner has steps to act on
   eval_episodes: 5
   # 3 training seeds a trial (100000-100002), scored by the worst: one lucky seed no longer carries a
