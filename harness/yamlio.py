@@ -45,6 +45,13 @@ def read_mapping(path: Path) -> dict[str, Any]:
     return data
 
 
+class _PlainDumper(yaml.SafeDumper):
+    """SafeDumper that writes a value shared by two keys twice, not as an ``&id001`` anchor and alias."""
+
+    def ignore_aliases(self, data: Any) -> bool:
+        return True
+
+
 def dump_yaml(data: Any) -> str:
-    """Block-style YAML in the mapping's own key order."""
-    return yaml.safe_dump(data, sort_keys=False)
+    """Block-style YAML in the mapping's own key order, without anchors or aliases."""
+    return yaml.dump(data, Dumper=_PlainDumper, sort_keys=False)

@@ -101,6 +101,7 @@ def test_validation_stage_trains_the_top_trials_on_fresh_seeds_and_writes_best_y
     rows = (out / "validation.csv").read_text().strip().splitlines()
     assert len(rows) == 2 and rows[1].startswith(f"{top.number},")
     assert "(chosen)" in (out / "validation.md").read_text()
+    assert "&id" not in (out / "best.yaml").read_text()  # the optimizer bundle written out, not aliased
 
 
 def test_validation_resumes_after_a_kill(tmp_path):
