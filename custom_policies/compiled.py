@@ -55,8 +55,7 @@ class CompiledStep(Generic[P, R]):
         self.name = name
         self.mode = mode
         self._compiled: Callable[P, R] | None = None
-        self._tried = False
-        self.enabled = enabled and compile_available()
+        self.enabled = enabled
 
     @property
     def compiled(self) -> bool:
@@ -66,11 +65,8 @@ class CompiledStep(Generic[P, R]):
     def __call__(self, *args: P.args, **kwargs: P.kwargs) -> R:
         if self._compiled is not None:
             return self._compiled(*args, **kwargs)
-        if not self.enabled or not compile_available():
+        if not self.enabled or not compile_available():  # off, or a compile already failed here
             return self.fn(*args, **kwargs)
-        if self._tried:
-            return self.fn(*args, **kwargs)
-        self._tried = True
         _quiet_dynamo()
         compiled = th.compile(self.fn, mode=self.mode)
         try:

@@ -19,6 +19,12 @@ class ArgumentParser(argparse.ArgumentParser):
         sys.stderr.write(f"{self.prog}: error: {message}\n")
         raise SystemExit(2)
 
+    def add_overrides(self, help_text: str) -> None:
+        """The repeatable ``--set KEY=VALUE`` option (into ``overrides``), as train and reproduce take it."""
+        self.add_argument(
+            "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help=help_text
+        )
+
 
 def run_cli(prog: str, main: Callable[[list[str] | None], int], argv: list[str] | None = None) -> int:
     """Run ``main``; a HarnessError becomes ``prog: error: message`` on stderr and exit status 2."""

@@ -238,14 +238,9 @@ def parser() -> ArgumentParser:
         "--device", default="cpu", help="torch device: cpu (default), cuda, or auto (CUDA if present)"
     )
     parser.add_argument("--no-progress", dest="progress", action="store_false", help="hide the progress bar")
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a config key in every experiment run, e.g. --only dqn-v2 --set algo.compile=true "
-        "(repeatable; give a new --runs-dir, since finished runs are kept)",
+    parser.add_overrides(
+        "override a config key in every experiment run, e.g. --only dqn-v2 --set algo.compile=true "
+        "(repeatable; give a new --runs-dir, since finished runs are kept)"
     )
     parser.add_argument(
         "--ray",

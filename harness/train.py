@@ -83,14 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
     parser.add_argument("--run-dir", type=Path, help="output folder (default runs/EXPERIMENT/seed-N)")
-    parser.add_argument(
-        "--set",
-        dest="overrides",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a config key, e.g. --set algo.learning_rate=1e-3 (repeatable)",
-    )
+    parser.add_overrides("override a config key, e.g. --set algo.learning_rate=1e-3 (repeatable)")
     parser.add_argument(
         "--force",
         action="store_true",

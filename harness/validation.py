@@ -52,6 +52,11 @@ class Candidate:
         return sum(score >= SOLVED for score in self.scores)
 
 
+def run_folder(folder: Path, trial: int, seed: int) -> Path:
+    """The run folder of ``trial`` on validation ``seed``."""
+    return folder / f"trial-{trial}" / f"seed-{seed}"
+
+
 def top_trials(study: optuna.Study, count: int) -> list[FrozenTrial]:
     """The ``count`` complete trials with the highest values (ties: the earlier trial)."""
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
@@ -71,6 +76,7 @@ def validate(
 
     folder = study_dir / "validation"
     trials = top_trials(study, count)
+    counted = Budget("timesteps", int(study_def.budget["timesteps"]))  # the progress bar's unit of work
     jobs_todo: list[Job] = []
     for trial in trials:
         experiment = folder / f"trial-{trial.number}.yaml"
@@ -79,9 +85,8 @@ def validate(
             folder.mkdir(parents=True, exist_ok=True)
             write_atomic(experiment, text)
         for seed in VALIDATION_SEEDS:
-            run_dir = folder / f"trial-{trial.number}" / f"seed-{seed}"
+            run_dir = run_folder(folder, trial.number, seed)
             if not is_finished(run_dir):
-                counted = Budget("timesteps", int(study_def.budget["timesteps"]))
                 jobs_todo.append(Job(str(experiment), seed, run_dir, estimate_s=60.0, budget=counted))
     if jobs_todo:
         print(f"validation: {len(jobs_todo)} runs ({len(trials)} trials x {len(VALIDATION_SEEDS)} seeds)")
@@ -95,7 +100,7 @@ def validate(
             trial.number,
             float(trial.value or 0.0),
             tuple(
-                float(read_test(folder / f"trial-{trial.number}" / f"seed-{seed}" / "test.json")["mean"])
+                float(read_test(run_folder(folder, trial.number, seed) / "test.json")["mean"])
                 for seed in VALIDATION_SEEDS
             ),
         )
@@ -109,7 +114,7 @@ def write_validation(
     study: optuna.Study, study_def: StudyDef, study_dir: Path, candidates: list[Candidate]
 ) -> None:
     """validation.csv, validation.md and best.yaml (the chosen trial, its validation scores kept)."""
-    seeds = " ".join(f"seed_{seed}" for seed in VALIDATION_SEEDS).split()
+    seeds = [f"seed_{seed}" for seed in VALIDATION_SEEDS]
     lines = [",".join(["trial", "value", *seeds, "mean", "worst", "solved"])]
     table = [
         f"| trial | study value | test mean per validation seed ({', '.join(map(str, VALIDATION_SEEDS))}) "

@@ -42,6 +42,13 @@ def keras_accuracy(q_values: th.Tensor, actions: th.Tensor, targets: th.Tensor) 
     return (target_vector.argmax(dim=1) == q_values.argmax(dim=1)).float().mean()
 
 
+def td_targets(
+    rewards: th.Tensor, dones: th.Tensor, discounts: th.Tensor | float, next_values: th.Tensor
+) -> th.Tensor:
+    """Y = r + (1 - done) * gamma * next-state value, shape (batch, 1)."""
+    return rewards + (1 - dones) * discounts * next_values.reshape(-1, 1)
+
+
 class PaperDQN(ReportsStepMetrics, DQN):
     """SB3's DQN with the settings the paper needs and SB3 lacks.
 
@@ -264,7 +271,7 @@ class PaperDQN(ReportsStepMetrics, DQN):
         with th.no_grad():
             q_values, inputs = dense.forward(obs)
             actions = actions.long()
-            targets = rewards + (1 - dones) * discounts * self._next_state_values(next_obs).reshape(-1, 1)
+            targets = td_targets(rewards, dones, discounts, self._next_state_values(next_obs))
             loss, grad = loss_and_grad(self.loss, q_values, actions, targets)
             accuracy = keras_accuracy(q_values, actions, targets)
             dense.backward(grad, inputs)
@@ -282,7 +289,7 @@ class PaperDQN(ReportsStepMetrics, DQN):
         """One batch's loss (with gradient) and the paper's accuracy: the part of a step that compiles."""
         q_values, next_values = self._q_values_and_targets(obs, next_obs)
         actions = actions.long()
-        targets = rewards + (1 - dones) * discounts * next_values.reshape(-1, 1)
+        targets = td_targets(rewards, dones, discounts, next_values)
         if self.loss == "keras_mse":  # untaken actions' entries equal the prediction: zero gradient
             loss = F.mse_loss(q_values, q_values.detach().scatter(1, actions, targets))
         elif self.loss == "mse":

@@ -131,7 +131,7 @@ class PaperPPO(PPO):
             if critic_runs:
                 losses.append(F.mse_loss(self.policy.predict_values(obs).flatten(), data.returns))
                 self.critic_optimizer.zero_grad()
-            th.stack(losses).sum().backward() if len(losses) > 1 else losses[0].backward()
+            sum(losses[1:], losses[0]).backward()  # one backward pass for both losses
             if actor_runs:
                 self.policy.optimizer.step()
                 policy_losses.append(losses[0].item())
