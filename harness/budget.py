@@ -8,6 +8,7 @@ from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
+import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, StopTrainingOnMaxEpisodes
 from tqdm.auto import tqdm
@@ -30,7 +31,9 @@ def budget_callbacks(config: Experiment) -> tuple[int, list[BaseCallback]]:
     if budget.stop_score:
         callbacks.append(StopOnScore(budget.stop_score))
     if stop := budget.eval_stop:
-        callbacks.append(StopOnEvalScore(config, stop.every, stop.episodes, stop.score, stop.consecutive))
+        callbacks.append(
+            StopOnEvalScore(config, stop.every, stop.episodes, stop.score, stop.consecutive, stop.keep_best)
+        )
     return total, callbacks
 
 
@@ -135,15 +138,47 @@ class PeriodicEval(BaseCallback):
 
 class StopOnEvalScore(PeriodicEval):
     """Stop once ``consecutive`` periodic greedy evaluations in a row (on evaluation seeds) reach
-    ``score``: a validated stop, which a lucky evaluation alone cannot pass when ``consecutive`` > 1."""
+    ``score``: a validated stop, which a lucky evaluation alone cannot pass when ``consecutive`` > 1.
+
+    :param keep_best: when the budget ends before the stop fires, load the policy parameters of the
+        best evaluation (the latest of equal means) back, so that the run's model, its test and its
+        saved model.zip are the best-evaluated policy rather than wherever training drifted last.
+    """
 
     def __init__(
-        self, config: Experiment, every: int, episodes: int, score: float, consecutive: int = 1
+        self,
+        config: Experiment,
+        every: int,
+        episodes: int,
+        score: float,
+        consecutive: int = 1,
+        keep_best: bool = False,
     ) -> None:
         self.streak = 0
+        self.best: tuple[dict[str, float], dict[str, th.Tensor]] | None = None  # (result, parameters)
+        self.restored: dict[str, float] | None = None  # the evaluation whose parameters were loaded back
 
-        def keep_training(result: dict[str, float], _model: BaseAlgorithm) -> bool:
+        def keep_training(result: dict[str, float], model: BaseAlgorithm) -> bool:
             self.streak = self.streak + 1 if result["mean"] >= score else 0
+            if keep_best and (self.best is None or result["mean"] >= self.best[0]["mean"]):
+                state = {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
+                self.best = (result, state)
             return self.streak < consecutive
 
         super().__init__(config, every, episodes, on_result=keep_training)
+
+    def _on_training_end(self) -> None:
+        super()._on_training_end()
+        if self.best is not None and not self.stopped and self.results[-1] is not self.best[0]:
+            self.model.policy.load_state_dict(self.best[1])
+            self.restored = self.best[0]
+
+    def to_csv(self) -> str:
+        """:meth:`PeriodicEval.to_csv` with a ``kept`` column: 1 on the evaluation whose parameters
+        the final model holds (the restored best, or the last)."""
+        if not self.results:
+            return super().to_csv()
+        kept = self.restored if self.restored is not None else self.results[-1]
+        header, *rows = super().to_csv().splitlines()
+        marked = [f"{row},{int(result is kept)}" for row, result in zip(rows, self.results, strict=True)]
+        return "\n".join([f"{header},kept", *marked]) + "\n"

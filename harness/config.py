@@ -42,12 +42,15 @@ class EnvSpec:
 @dataclass(frozen=True)
 class EvalStop:
     """Stop once ``episodes`` greedy evaluation episodes, every ``every`` env steps, average ``score``
-    at ``consecutive`` evaluations in a row (1: the first one that does)."""
+    at ``consecutive`` evaluations in a row (1: the first one that does). With ``keep_best``, a run
+    whose budget ends before the stop fires keeps the parameters of its best evaluation (the latest
+    of equals) instead of its last ones, as SB3's EvalCallback keeps best_model."""
 
     every: int
     episodes: int
     score: float
     consecutive: int = 1
+    keep_best: bool = False
 
 
 @dataclass(frozen=True)
@@ -130,7 +133,13 @@ def _budget(section: Mapping[str, Any]) -> Budget:
     values = dict(section)
     stop = values.pop("eval_stop", None)
     eval_stop = (
-        EvalStop(int(stop["every"]), int(stop["episodes"]), stop["score"], int(stop.get("consecutive", 1)))
+        EvalStop(
+            int(stop["every"]),
+            int(stop["episodes"]),
+            stop["score"],
+            int(stop.get("consecutive", 1)),
+            bool(stop.get("keep_best", False)),
+        )
         if stop
         else None
     )

@@ -71,6 +71,57 @@ def summarise(name: str, runs: list[RunData]) -> dict[str, Any]:
     }
 
 
+SOLVED = 475.0  # gymnasium's reward_threshold for CartPole-v1
+
+
+def _median_wall(runs: list[RunData]) -> float:
+    """Median training wall seconds of the runs (evaluations during training included)."""
+    return float(np.median([run.episodes["wall_s"].iloc[-1] for run in runs]))
+
+
+def tuned_markdown(summary: pd.DataFrame, found: dict[str, list[RunData]]) -> list[str]:
+    """The tuned table: each tuned row beside its faithful (paper) and zoo baselines, with seeds that
+    solve CartPole (test mean >= 475) and the median training wall time against the zoo row's."""
+    rows = summary.set_index("experiment")
+    tuned = [name for name in rows.index if found[name][0].config.get("group") == "tuned"]
+    if not tuned:
+        return []
+
+    def ci(name: str | None) -> str:
+        if name is None:
+            return "-"
+        row = rows.loc[name]
+        return f"{name} {row['mean']:.1f} [{_fmt(row['ci_low'])}, {_fmt(row['ci_high'])}]"
+
+    def baseline(name: str, group: str) -> str | None:
+        names = found[name][0].config.get("baselines") or []
+        return next((b for b in names if b in found and found[b][0].config.get("group") == group), None)
+
+    lines = [
+        "## Tuned rows",
+        "",
+        f"Each tuned row beside the faithful row its study started from and the zoo row it is compared "
+        f"with. Solved: a seed's test mean >= {SOLVED:.0f} (gymnasium's threshold). Wall: median training "
+        "seconds a run (evaluations during training included).",
+        "",
+        "| tuned row | paper | faithful row [95% CI] | tuned [95% CI] | IQM | seeds solved | per-seed "
+        "| zoo row [95% CI] | wall s tuned / zoo | ratio |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name in tuned:
+        faithful, zoo = baseline(name, "paper"), baseline(name, "zoo")
+        scores = [run.test["mean"] for run in found[name]]
+        wall = _median_wall(found[name])
+        zoo_wall = _median_wall(found[zoo]) if zoo else None
+        paper = rows.loc[faithful]["paper_score"] if faithful else None
+        lines.append(
+            f"| {name} | {_fmt(paper, 2)} | {ci(faithful)} | {ci(name)} | {rows.loc[name]['iqm']:.1f} "
+            f"| {sum(s >= SOLVED for s in scores)}/{len(scores)} | {rows.loc[name]['per_seed']} | {ci(zoo)} "
+            f"| {wall:.0f} / {_fmt(zoo_wall, 0)} | {_fmt(wall / zoo_wall if zoo_wall else None, 2)} |"
+        )
+    return [*lines, ""]
+
+
 PACKAGES = (
     "cartpole-harness",
     "torch",
@@ -175,7 +226,7 @@ def results_markdown(
             f"| {_fmt(row['timesteps_to_500'], 0)} | {_fmt(row['wall_s_to_500'], 1)} | {row['wall_s']:.0f} "
             f"| {video} |"
         )
-    lines += ["", "## Figures", ""]
+    lines += ["", *tuned_markdown(summary, found), "## Figures", ""]
     for name, caption in figures:
         lines += [
             f"![{name}](figures/{name})",

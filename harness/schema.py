@@ -117,13 +117,15 @@ SECTION_RULES: dict[str, dict[str, Rule]] = {
                     isinstance(v, dict)
                     and {"every", "episodes", "score"}
                     <= set(v)
-                    <= {"every", "episodes", "score", "consecutive"}
-                    and all(is_number(x) and x > 0 for x in v.values())
+                    <= {"every", "episodes", "score", "consecutive", "keep_best"}
+                    and all(is_number(x) and x > 0 for k, x in v.items() if k != "keep_best")
                     and _positive_int(v.get("consecutive", 1))
+                    and isinstance(v.get("keep_best", False), bool)
                 )
             ),
-            "null or {every: env steps, episodes: N, score: S, consecutive: K (optional, default 1)} "
-            "(stop once K greedy evaluations in a row reach S)",
+            "null or {every: env steps, episodes: N, score: S, consecutive: K (optional, default 1), "
+            "keep_best: true|false (optional)} (stop once K greedy evaluations in a row reach S; "
+            "keep_best: a run that never stops keeps its best-evaluated parameters)",
         ),
     },
     "test": {

@@ -64,6 +64,7 @@ class StudyDef:
     source: str
     seeds: int = 1
     aggregate: str = "worst"
+    zoo: str | None = None  # the zoo row the tuned row is compared with (its baselines, the report)
 
     @property
     def n_evals(self) -> int:
@@ -101,7 +102,7 @@ def load_study(method: str) -> StudyDef:
     path = find_yaml(method, STUDIES_DIR, "study")
     source = str(path)
     data = read_mapping(path)
-    allowed = {"method", "base", "trial", "space", "pruner"}
+    allowed = {"method", "base", "zoo", "trial", "space", "pruner"}
     for key in data:
         if key not in allowed:
             raise HarnessError(f"{source}: unknown key {key!r}; allowed: {', '.join(sorted(allowed))}")
@@ -139,7 +140,10 @@ def load_study(method: str) -> StudyDef:
         source,
         seeds,
         how,
+        data.get("zoo"),
     )
+    if study.zoo is not None:
+        load_raw(study.zoo)  # an unknown experiment name fails here, naming it
     build_config(study, {name: _first_choice(spec) for name, spec in study.space.items()})  # keys must exist
     return study
 

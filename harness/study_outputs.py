@@ -67,7 +67,7 @@ def tuned_experiment(
     config["description"] = f"{study_def.method} tuned: study {study.study_name}, trial {trial.number}"
     config["paper_score"] = None
     config["group"] = "tuned"
-    config["baselines"] = [study_def.base]
+    config["baselines"] = list(dict.fromkeys([study_def.base, *([study_def.zoo] if study_def.zoo else [])]))
     provenance: dict[str, Any] = {
         "study": study.study_name,
         "trial": trial.number,

@@ -2,11 +2,17 @@
 # Adam with AMSGrad) and widens to the usual DQN knobs. Trials keep the stop-at-500 rule.
 method: ddqn
 base: ddqn-v2
+zoo: dqn-zoo  # the zoo row the tuned row is compared with
 trial:
   # Trials stop once three evaluations in a row of 10 greedy episodes average 500 (a validated stop,
   # unlike the paper's first-500-training-episode rule; bench/bench_stop_rule.py: a single such
   # evaluation stopped 1 of 5 dqn-zoo seeds on a policy that then tested 464.1, three in a row none).
-  budget: {timesteps: 20000, stop_score: null, eval_stop: {every: 1000, episodes: 10, score: 500, consecutive: 3}}
+  # A run that never stops keeps its best-evaluated parameters (keep_best), as SB3's EvalCallback
+  # keeps best_model.
+  budget:
+    timesteps: 20000
+    stop_score: null
+    eval_stop: {every: 1000, episodes: 10, score: 500, consecutive: 3, keep_best: true}
   eval_every: 2000            # 10 evaluations per trial: the median pruner has steps to act on
   eval_episodes: 5
   # 3 training seeds a trial (100000-100002), scored by the worst: one lucky seed no longer carries a

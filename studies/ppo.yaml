@@ -1,6 +1,7 @@
 # The paper's PPO: both learning rates, steps per epoch, gamma, lambda, clip, iterations, target_kl.
 method: ppo
 base: ppo
+zoo: ppo-zoo  # the zoo row the tuned row is compared with
 trial:
   budget: {timesteps: 40000, eval_stop: {every: 2000, episodes: 10, score: 500}}
   eval_every: 4000

@@ -1,9 +1,14 @@
 # sb3-contrib QR-DQN around rl-zoo3's tuned CartPole settings.
 method: qrdqn
 base: qrdqn-zoo
+zoo: qrdqn-zoo  # the zoo row the tuned row is compared with
 trial:
-  budget: {timesteps: 50000}
-  eval_every: 5000
+  # Half the zoo row's 50,000 steps, stopped by the validated rule (three evaluations in a row of 10
+  # greedy episodes at 500); a run that never stops keeps its best-evaluated parameters.
+  budget:
+    timesteps: 25000
+    eval_stop: {every: 1000, episodes: 10, score: 500, consecutive: 3, keep_best: true}
+  eval_every: 2500            # 10 evaluations per trial: the median pruner has steps to act on
   eval_episodes: 5
   # 3 training seeds a trial (100000-100002), scored by the worst: one lucky seed no longer carries a
   # configuration (the 1-seed studies of 2026-12-12 picked rows that solved 1-2 of 5 new seeds).

@@ -124,3 +124,25 @@ def test_results_text_comes_from_the_data(results):
     for name in ("overlay_curves", "aggregate", "performance_profile", "score", "loss"):
         assert f"![{name}.png](figures/{name}.png)" in markdown
         assert (results / "figures" / f"{name}.png").stat().st_size > 5000
+
+
+def test_tuned_table_sets_each_tuned_row_beside_its_faithful_and_zoo_rows(tmp_path):
+    runs = tmp_path / "runs"
+    paper = {"method": "ddqn", "group": "paper", "paper_score": 500.0}
+    tuned = {"method": "ddqn", "group": "tuned", "paper_score": None, "baselines": ["a-paper", "z-zoo"]}
+    zoo = {"method": "sb3-dqn", "group": "zoo", "paper_score": None}
+    for seed, (mean_a, mean_b) in enumerate(((300.0, 500.0), (500.0, 480.0), (100.0, 400.0))):
+        write_run(runs, "a-paper", seed, paper, mean_a, [10, 20, 500])
+        write_run(runs, "b-tuned", seed, tuned, mean_b, [50, 500][: 1 + (seed > 0)])  # 1, 2, 2 episodes
+        write_run(runs, "z-zoo", seed, zoo, 450.0, [20, 40, 80, 160, 500])  # 5 episodes: 0.5 s
+    report(runs, tmp_path / "results")
+    markdown = (tmp_path / "results" / "RESULTS.md").read_text()
+    rows = [line for line in markdown.splitlines() if line.startswith("| b-tuned |")]
+    assert len(rows) == 2  # the main table's row and the tuned table's
+    cells = [cell.strip() for cell in rows[1].strip("|").split("|")]
+    assert cells[1] == "500.00"  # the faithful row's paper score
+    assert cells[2].startswith("a-paper 300.0 [") and cells[3].startswith("b-tuned 460.0 [")
+    assert cells[5] == "2/3"  # 500 and 480 reach gymnasium's 475; 400 does not
+    assert cells[7].startswith("z-zoo 450.0 [")
+    # median wall: b-tuned runs end at 0.1, 0.2, 0.2 s; z-zoo's at 0.5 s each
+    assert cells[8] == "0 / 0" and cells[9] == "0.40"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import os
 import signal
 import subprocess
@@ -159,3 +160,40 @@ def test_eval_stop_needs_consecutive_passing_evaluations():
     for bad in ("consecutive: 0", "consecutive: 1.5", "patience: 2"):
         with pytest.raises(HarnessError, match="budget.eval_stop must be"):
             load_experiment("dqn-zoo", [f"budget.eval_stop={{every: 1000, episodes: 10, score: 500, {bad}}}"])
+
+
+def test_keep_best_leaves_the_model_of_the_best_evaluation_when_the_stop_never_fires(tmp_path):
+    from harness.episodes import EVAL_SEED_BASE, run_episodes
+    from harness.safe_load import load_model
+    from harness.train import train
+
+    def trained(keep_best: str) -> tuple[list[dict[str, str]], float]:
+        config = load_experiment(
+            "ddqn-initial",
+            [
+                "policy.net_arch=[32, 32]",
+                "test.episodes=5",
+                "budget.episodes=null",
+                "budget.timesteps=3000",
+                "budget.stop_score=null",
+                f"budget.eval_stop={{every: 250, episodes: 2, score: 500, keep_best: {keep_best}}}",
+            ],
+        )
+        run_dir = train(config, 0, tmp_path / keep_best, progress_bar=False)
+        with open(run_dir / "evaluations.csv", newline="") as handle:
+            evaluations = list(csv.DictReader(handle))
+        model = load_model(config, run_dir / "model.zip")  # what the test and the user get
+        again = run_episodes(model, config, held_out_seeds(2, EVAL_SEED_BASE))
+        return evaluations, sum(again) / len(again)
+
+    evaluations, kept_mean = trained("true")
+    means = [float(row["mean"]) for row in evaluations]
+    kept = [row for row in evaluations if row["kept"] == "1"]
+    assert len(evaluations) == 12 and len(kept) == 1
+    assert float(kept[0]["mean"]) == max(means) > means[-1]  # this run drifted down after its best
+    assert kept_mean == max(means)  # model.zip holds the best evaluation's parameters
+    evaluations, last_mean = trained("false")
+    assert [float(row["mean"]) for row in evaluations] == means  # keeping costs the training nothing
+    assert last_mean == means[-1] and evaluations[-1]["kept"] == "1"
+    with pytest.raises(HarnessError, match="budget.eval_stop must be"):
+        load_experiment("dqn-zoo", ["budget.eval_stop={every: 1000, episodes: 10, score: 500, keep_best: 1}"])
