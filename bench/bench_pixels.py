@@ -95,7 +95,7 @@ def _cnn_step_times(variant: str, steps: int, threads: int, out: mp.Queue) -> No
     env = make_vec_env(config, seed=0)
     model = build_model(config, env, seed=0)
     if not fast:  # torch's own RMSprop with the same settings
-        kwargs = config.policy["optimizer_kwargs"]
+        kwargs = {k: v for k, v in config.policy["optimizer_kwargs"].items() if k != "fuse_large"}
         model.policy.optimizer = th.optim.RMSprop(model.q_net.parameters(), lr=2.5e-4, **kwargs)
     model.set_logger(Logger(folder=None, output_formats=[]))
     obs = env.reset()
@@ -172,7 +172,7 @@ def cnn_section(steps: int, threads: int) -> None:
         times[variant] = cnn_step_s(variant, steps, threads)
         print(f"paper CNN step, {variant}: {times[variant]:.3f} s (median of {steps})", flush=True)
     plain, fast = times["plain fp32"], times["fast path (bf16)"]
-    print(f"paper CNN step ratio fast / plain fp32: {fast / plain:.3f} (goal <= 0.33)")
+    print(f"paper CNN step ratio fast / plain fp32: {fast / plain:.3f} (goal <= 0.15)")
     print(f"  bf16 alone: {fast / times['fp32, fast layout/optimizer/heap']:.3f} of fp32 on the same path")
 
 

@@ -48,12 +48,21 @@ class CompiledStep(Generic[P, R]):
     :param name: what the warning calls it, e.g. ``"PaperDQN gradient step"``.
     :param enabled: False runs ``fn`` eagerly, without trying (``algo.compile: false``).
     :param mode: torch.compile's mode, e.g. ``"reduce-overhead"`` (CUDA graphs) on a GPU.
+    :param switch: the config setting that turns compiling off, which the warning names.
     """
 
-    def __init__(self, fn: Callable[P, R], name: str, enabled: bool = True, mode: str | None = None) -> None:
+    def __init__(
+        self,
+        fn: Callable[P, R],
+        name: str,
+        enabled: bool = True,
+        mode: str | None = None,
+        switch: str = "algo.compile: false",
+    ) -> None:
         self.fn = fn
         self.name = name
         self.mode = mode
+        self.switch = switch
         self._compiled: Callable[P, R] | None = None
         self.enabled = enabled
 
@@ -77,7 +86,7 @@ class CompiledStep(Generic[P, R]):
             _failed.append(reason)
             warnings.warn(
                 f"torch.compile failed for the {self.name} ({reason}); running eagerly "
-                "(set algo.compile: false to skip compiling)",
+                f"(set {self.switch} to skip compiling)",
                 RuntimeWarning,
                 stacklevel=2,
             )

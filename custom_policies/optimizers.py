@@ -2,7 +2,10 @@
 
 ChunkedRMSprop: for the paper's 134M-parameter CNN, torch's RMSprop allocates temporaries the size of
 the dense layer at every step; updating in cache-sized chunks, in place, removes them, and the
-small tensors of a dense network go through torch's list kernels in one call each.
+small tensors of a dense network go through torch's list kernels in one call each. With
+``fuse_large``, each large tensor's update is instead one torch.compile'd loop (a single pass over
+parameter, gradient and square average, at memory speed): equal to torch's within fp32 rounding
+(fused multiply-adds), not bit for bit.
 """
 
 from __future__ import annotations
@@ -13,6 +16,8 @@ from typing import Any
 
 import torch as th
 
+from custom_policies.compiled import CompiledStep, compile_available
+
 
 class ChunkedRMSprop(th.optim.RMSprop):
     """torch's RMSprop, with big contiguous tensors updated in cache-sized chunks, in place.
@@ -20,9 +25,24 @@ class ChunkedRMSprop(th.optim.RMSprop):
     Same arithmetic, element by element, as torch's own update (so the results are bit-identical),
     but each chunk's square average, denominator and parameter stay in cache, and no temporary the
     size of the 134M-weight layer is allocated. Options other than lr/alpha/eps fall back to torch.
+
+    :param fuse_large: update each tensor above chunk size in one compiled pass
+        (:class:`~custom_policies.compiled.CompiledStep`; eager chunks, with one warning, where
+        torch.compile cannot run). The paper CNN's update then moves its 134M weights' state once
+        instead of five times through the cache; the result differs from torch's in the last bit.
     """
 
     chunk_elements = 1 << 18
+
+    def __init__(self, params: Any, *args: Any, fuse_large: bool = False, **kwargs: Any) -> None:
+        super().__init__(params, *args, **kwargs)
+        self.fuse_large = fuse_large
+        self._fused = CompiledStep(
+            _rmsprop_pass,
+            "RMSprop update of the large tensors",
+            enabled=fuse_large,
+            switch="policy.optimizer_kwargs.fuse_large: false",
+        )
 
     def _plain(self) -> bool:
         options = ("momentum", "centered", "weight_decay", "maximize", "capturable", "differentiable")
@@ -69,6 +89,8 @@ class ChunkedRMSprop(th.optim.RMSprop):
                         bucket.append(tensor)
                 elif not (param.is_contiguous() and grad.is_contiguous() and square_avg.is_contiguous()):
                     self._update(param, grad, square_avg, alpha, eps, lr, out=None)  # e.g. channels_last
+                elif self.fuse_large and compile_available():
+                    self._fused(param, grad, square_avg, alpha, eps, lr)
                 else:
                     out = param.new_empty(self.chunk_elements)  # reused by every chunk
                     for p, g, s in zip(
@@ -101,6 +123,14 @@ class ChunkedRMSprop(th.optim.RMSprop):
         denominators = th._foreach_sqrt(square_avgs)
         th._foreach_add_(denominators, eps)
         th._foreach_addcdiv_(params, grads, denominators, value=-lr)
+
+
+def _rmsprop_pass(
+    param: th.Tensor, grad: th.Tensor, square_avg: th.Tensor, alpha: float, eps: float, lr: float
+) -> None:
+    """torch's RMSprop arithmetic on whole tensors: what ``fuse_large`` compiles into one loop."""
+    square_avg.mul_(alpha).addcmul_(grad, grad, value=1 - alpha)
+    param.addcdiv_(grad, square_avg.sqrt().add_(eps), value=-lr)
 
 
 def compilable_step(optimizer: th.optim.Optimizer) -> Callable[[], Any]:

@@ -114,3 +114,47 @@ def test_reproduce_set_reaches_every_job_and_is_validated():
     jobs = matrix(ReproduceSettings(seeds=2, only=("dqn-initial",), overrides=("algo.compile=true",)))
     assert [job.overrides for job in jobs] == [("algo.compile=true",)] * 2
     assert load_experiment("dqn-initial", jobs[0].overrides).algo["compile"] is True
+
+
+FUSED_SCRIPT = """
+import warnings
+import torch as th
+from custom_policies.optimizers import ChunkedRMSprop
+size = 2 * ChunkedRMSprop.chunk_elements + 123  # above chunk size: the fused (or chunked) path
+start = th.randn(size, generator=th.Generator().manual_seed(0))
+grads = [th.randn(size, generator=th.Generator().manual_seed(i)) * 1e-2 for i in range(1, 21)]
+ours, torchs = th.nn.Parameter(start.clone()), th.nn.Parameter(start.clone())
+fused = ChunkedRMSprop([ours], lr=2.5e-4, alpha=0.95, eps=0.01, fuse_large=True)
+plain = th.optim.RMSprop([torchs], lr=2.5e-4, alpha=0.95, eps=0.01)
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    for grad in grads:
+        for param, optimizer in ((ours, fused), (torchs, plain)):
+            param.grad = grad.clone()
+            optimizer.step()
+ours_sq, torchs_sq = fused.state[ours]["square_avg"], plain.state[torchs]["square_avg"]
+print(fused._fused.compiled, th.equal(ours.data, torchs.data), th.equal(ours_sq, torchs_sq))
+print(float((ours.data - torchs.data).abs().max()), float(((ours_sq - torchs_sq) / torchs_sq).abs().max()))
+ours_warnings = [str(w.message) for w in caught if "torch.compile failed" in str(w.message)]
+print(len(ours_warnings), *ours_warnings)
+"""
+
+
+def test_fused_rmsprop_equals_torchs_within_fp32_rounding_and_falls_back_to_the_exact_chunks(tmp_path):
+    """fuse_large: one compiled pass per large tensor, torch's RMSprop to fp32 rounding over 20 steps;
+    without a C++ compiler, one warning naming the switch, then the chunks, torch's bit for bit."""
+    runs = {}
+    for label, extra in (("compiled", {}), ("no compiler", {"CXX": str(tmp_path / "no-compiler")})):
+        env = {**os.environ, "TORCHINDUCTOR_CACHE_DIR": str(tmp_path / label), **extra}
+        done = subprocess.run(
+            [sys.executable, "-c", FUSED_SCRIPT], cwd=ROOT, env=env, capture_output=True, text=True, timeout=300
+        )
+        assert done.returncode == 0, done.stderr[-3000:]
+        runs[label] = done.stdout.strip().splitlines()
+    compiled, differences, warned = runs["compiled"]
+    assert compiled == "True False False" and warned == "0"  # compiled, and not torch's bit for bit ...
+    param_diff, square_rel = map(float, differences.split())
+    assert 0 < param_diff < 1e-6 and square_rel < 1e-6  # ... but within fp32 rounding (|param| ~ 1)
+    compiled, _, warned = runs["no compiler"]
+    assert compiled == "False True True"  # the first step ran the whole-tensor pass eagerly, then chunks
+    assert warned.startswith("1 ") and "policy.optimizer_kwargs.fuse_large: false" in warned

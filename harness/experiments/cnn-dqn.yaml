@@ -17,7 +17,11 @@ policy:
   activation: relu
   init: he_uniform            # the shared settings' Keras he_uniform weights, zero biases
   optimizer: rmsprop
-  optimizer_kwargs: {alpha: 0.95, eps: 0.01}   # torch's alpha is Keras's rho; momentum 0
+  optimizer_kwargs:
+    alpha: 0.95               # torch's alpha is Keras's rho; momentum 0
+    eps: 0.01
+    fuse_large: true          # speed only: the 134M-weight layer's update in one compiled pass
+                              # (torch's RMSprop to fp32 rounding; eager chunks where compile can't run)
 algo:
   learning_rate: 2.5e-4
   gamma: 0.95
