@@ -4,10 +4,11 @@
    downsample + binarise), and the preprocessing alone as a share of render time (goal <= 10%).
 2. The paper CNN's batch-32 RMSprop gradient step (PaperDQN.train on real frames in its replay
    buffer): plain fp32 (torch's RMSprop, contiguous layout, glibc's default allocator) against the
-   fast path (bf16 autocast on the convolutions, channels_last, ChunkedRMSprop, kept heap). Each
-   variant runs in its own spawned process, since the allocator setting is process-wide. Also
-   shown: fp32 with the fast path's layout, optimizer and heap, to separate what bf16 adds.
-   Goal: fast / plain <= 0.33.
+   fast path (bf16 autocast on the convolutions, channels_last, ChunkedRMSprop with its large
+   tensors fused into one compiled pass, kept heap). Each variant runs in its own spawned process,
+   since the allocator setting is process-wide. Also shown: fp32 with the fast path's layout,
+   optimizer and heap, to separate what bf16 adds, and the fast path with RMSprop in eager chunks,
+   to separate what the fused pass adds. Goal: fast / plain <= 0.15.
 3. Env steps/s during training of cnn-dqn-stack (after learning_starts) and cnn-ppo.
 4. The fast renderer (env.renderer: fast, harness.fast_render) against render() + PixelObservation,
    both timed in this run on the same visited states: frames/s one state per call (the per-env
@@ -43,6 +44,7 @@ VARIANTS = {
     "plain fp32": ["algo.precision=fp32", "algo.channels_last=false"],
     "fp32, fast layout/optimizer/heap": ["algo.precision=fp32"],
     "fast path (bf16)": ["algo.precision=bf16"],
+    "fast path, RMSprop in eager chunks": ["algo.precision=bf16", "policy.optimizer_kwargs.fuse_large=false"],
 }
 
 
@@ -174,6 +176,8 @@ def cnn_section(steps: int, threads: int) -> None:
     plain, fast = times["plain fp32"], times["fast path (bf16)"]
     print(f"paper CNN step ratio fast / plain fp32: {fast / plain:.3f} (goal <= 0.15)")
     print(f"  bf16 alone: {fast / times['fp32, fast layout/optimizer/heap']:.3f} of fp32 on the same path")
+    chunked = times["fast path, RMSprop in eager chunks"]
+    print(f"  the fused RMSprop pass alone: {fast / chunked:.3f} of the eager chunks on the same path")
 
 
 def visited_states(count: int, seed: int = 0) -> np.ndarray:
