@@ -186,6 +186,34 @@ def overrides_for(study: StudyDef, params: dict[str, Any]) -> dict[str, Any]:
     return values
 
 
+def space_params(study: StudyDef, overrides: dict[str, Any], source: str) -> dict[str, Any]:
+    """The inverse of :func:`overrides_for`: Optuna's params (labels for mapped choices) for config
+    values, e.g. a tuned experiment's ``provenance.params``, to enqueue as a study's first trial.
+
+    :param source: what the values come from, for the error when one is missing or not a choice.
+    """
+    params: dict[str, Any] = {}
+    for name, spec in study.space.items():
+        choices = spec.get("choices")
+        if "." not in name and isinstance(choices, dict):  # a bundle: every key and value must match
+            match = [label for label, bundle in choices.items() if overrides.items() >= bundle.items()]
+        elif name not in overrides:
+            raise HarnessError(f"{source} has no value for space.{name}")
+        elif isinstance(choices, dict):
+            match = [label for label, value in choices.items() if value == overrides[name]]
+        elif isinstance(choices, list):
+            match = [value for value in choices if value == overrides[name]]
+        else:
+            low, high, value = spec["low"], spec["high"], overrides[name]
+            if not (is_number(value) and low <= value <= high):
+                raise HarnessError(f"{source}: {name}={value!r} is outside space.{name} [{low}, {high}]")
+            match = [value]
+        if not match:
+            raise HarnessError(f"{source}: no choice of space.{name} matches its values")
+        params[name] = match[0]
+    return params
+
+
 def trial_raw(study: StudyDef, params: dict[str, Any]) -> dict[str, Any]:
     """The base experiment's YAML mapping with the trial budget and the sampled params applied."""
     raw, _ = load_raw(study.base)

@@ -23,11 +23,12 @@ import optuna
 from optuna.trial import TrialState
 from tqdm.auto import tqdm
 
+from harness.config import load_raw
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.pool import Event, Task, run_tasks, threads_per_worker
 from harness.rundir import RUNS_DIR
 from harness.storage import open_storage, redact
-from harness.study import StudyDef, load_study, run_trial, trial_seeds
+from harness.study import StudyDef, load_study, run_trial, space_params, trial_seeds
 from harness.study_outputs import FINISHED, write_outputs
 
 CAUGHT = (ValueError, RuntimeError, FloatingPointError)  # e.g. NaN logits in a distribution
@@ -51,6 +52,7 @@ class TuneSettings:
     pruner: str = "median"
     progress: bool = True
     ray: str | None = None  # a Ray cluster address: the --jobs workers run as tasks there
+    enqueue: tuple[str, ...] = ()  # tuned experiments whose provenance params are tried first
 
     def __post_init__(self) -> None:
         if (
@@ -172,6 +174,7 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study_def = load_study(settings.method)
+    queued = [enqueued_params(study_def, name) for name in settings.enqueue]  # checked before any write
     if settings.ray is not None:
         from harness.cluster import check_cluster_storage
 
@@ -179,6 +182,8 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
     study = optuna.create_study(
         study_name=settings.name, storage=settings.storage_handle(), direction="maximize", load_if_exists=True
     )
+    for params in queued:  # before any worker samples; params the study already tried are skipped
+        study.enqueue_trial(params, skip_if_exists=True)
     where = redact(settings.storage) if settings.storage else settings.study_dir / "journal.log"
     done = finished_count(study)
     print(f"study {settings.name}: {done} of {settings.trials} trials finished; storage {where}")
@@ -209,6 +214,15 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
     return StudyOutcome(finished_count(study), counts, time.perf_counter() - start, best, failures, validated)
 
 
+def enqueued_params(study_def: StudyDef, experiment: str) -> dict[str, Any]:
+    """The study params of ``experiment``'s ``provenance.params`` (a tuned row or a best.yaml)."""
+    raw, path = load_raw(experiment)
+    overrides = (raw.get("provenance") or {}).get("params")
+    if not isinstance(overrides, dict):
+        raise HarnessError(f"--enqueue {experiment}: {path} lacks provenance.params, which tuned rows carry")
+    return space_params(study_def, overrides, f"--enqueue {experiment} ({path})")
+
+
 def parser() -> ArgumentParser:
     parser = ArgumentParser(prog="python -m harness.tune", description=__doc__)
     parser.add_argument(
@@ -236,6 +250,14 @@ def parser() -> ArgumentParser:
         help="after the study, retrain the top N complete trials (5 if N is left out) on 5 fresh seeds, "
         "test each, and write best.yaml from the one with the best worst seed",
     )
+    parser.add_argument(
+        "--enqueue",
+        action="append",
+        default=[],
+        metavar="EXPERIMENT",
+        help="try this tuned experiment's params (provenance.params) first, e.g. a best.yaml from an "
+        "earlier study (repeatable; skipped when the study already holds them)",
+    )
     parser.add_argument("--sampler-seed", type=int, default=0, help="TPE seed (worker i uses seed + i)")
     parser.add_argument(
         "--heartbeat", type=int, default=10, help="RDB heartbeat interval, seconds (default 10)"
@@ -257,7 +279,8 @@ def parser() -> ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    settings = TuneSettings(**vars(parser().parse_args(argv)))
+    args = vars(parser().parse_args(argv))
+    settings = TuneSettings(**{**args, "enqueue": tuple(args["enqueue"])})
     outcome = run_study(settings)
     counts = outcome.counts
     print(

@@ -147,7 +147,12 @@ def test_fused_rmsprop_equals_torchs_within_fp32_rounding_and_falls_back_to_the_
     for label, extra in (("compiled", {}), ("no compiler", {"CXX": str(tmp_path / "no-compiler")})):
         env = {**os.environ, "TORCHINDUCTOR_CACHE_DIR": str(tmp_path / label), **extra}
         done = subprocess.run(
-            [sys.executable, "-c", FUSED_SCRIPT], cwd=ROOT, env=env, capture_output=True, text=True, timeout=300
+            [sys.executable, "-c", FUSED_SCRIPT],
+            cwd=ROOT,
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=300,
         )
         assert done.returncode == 0, done.stderr[-3000:]
         runs[label] = done.stdout.strip().splitlines()

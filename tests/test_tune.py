@@ -11,6 +11,7 @@ from pathlib import Path
 
 import optuna
 import pytest
+import yaml
 from optuna.storages import JournalStorage, RetryHeartbeatStaleTrialCallback
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
@@ -19,6 +20,9 @@ from harness.config import load_experiment
 from harness.errors import HarnessError
 from harness.study import STUDIES_DIR, load_study, objective_value, run_trial
 from harness.tune import TuneSettings, run_study
+from harness.yamlio import read_mapping
+
+ROOT = Path(__file__).resolve().parent.parent
 
 DATA = Path(__file__).parent / "data"
 TINY, NAN = str(DATA / "tiny-study.yaml"), str(DATA / "nan-study.yaml")
@@ -265,3 +269,35 @@ def test_the_storage_password_never_reaches_output_or_files(tmp_path, postgres_u
     assert password not in result.stdout + result.stderr
     files = [p for p in tmp_path.rglob("*") if p.is_file()]
     assert files and not [p for p in files if password.encode() in p.read_bytes()]
+
+
+def test_enqueue_tries_a_tuned_rows_params_first_and_refuses_what_the_space_lacks(tmp_path, monkeypatch):
+    from harness.study import load_study, overrides_for, space_params
+    from harness.tune import enqueued_params
+
+    dqn = load_study("dqn")
+    params = enqueued_params(dqn, "dqn-tuned")  # the committed row's provenance.params
+    assert params["policy.net_arch"] == "64-64" and params["train_freq"] == "4x4"  # labels again
+    provenance = read_mapping(ROOT / "harness" / "experiments" / "dqn-tuned.yaml")["provenance"]["params"]
+    assert overrides_for(dqn, params) == provenance  # the inverse of overrides_for
+    with pytest.raises(HarnessError, match="no choice of space.policy.net_arch"):
+        space_params(dqn, {**provenance, "policy.net_arch": [7, 7]}, "test")
+    with pytest.raises(HarnessError, match=r"outside space.algo.gamma \[0.9, 0.995\]"):
+        space_params(dqn, {**provenance, "algo.gamma": 0.5}, "test")
+    monkeypatch.chdir(tmp_path)
+    best = tmp_path / "best.yaml"
+    raw = read_mapping(ROOT / "harness" / "experiments" / "ddqn-initial.yaml")
+    chosen = {"algo.learning_rate": 1.5e-3, "algo.learning_starts": 150, "policy.net_arch": [16]}
+    chosen |= {"policy.optimizer": "adam", "policy.optimizer_kwargs": {"eps": 1.0e-7}}
+    best.write_text(yaml.safe_dump({**raw, "provenance": {"params": chosen}}))
+    with pytest.raises(HarnessError, match="lacks provenance.params"):
+        run_study(TuneSettings(TINY, trials=1, progress=False, enqueue=("ddqn-initial",)))
+    assert not (tmp_path / "runs").exists()  # refused before the storage was created
+    run_study(TuneSettings(TINY, trials=1, progress=False, enqueue=(str(best),)))
+    first = journal_study(tmp_path, "tiny-study").trials[0]
+    assert first.params == {
+        "algo.learning_rate": 1.5e-3,
+        "algo.learning_starts": 150,
+        "policy.net_arch": "16",
+        "optimizer": "adam",
+    }
