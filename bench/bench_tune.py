@@ -4,6 +4,9 @@ Each measurement is a fresh study of bench/bench-study.yaml (ddqn's space on a 6
 run through ``python -m harness.tune`` in a temporary folder, all in this one run, same sampler seed.
 Goals: jobs-2 / jobs-1 trials per hour >= 1.7; unpruned / pruned mean trial cost >= 2. Each study
 process pays its start-up (imports, storage) once, so short pruned trials dilute the jobs-2 gain.
+The machine's own ceiling comes first: the same short training run alone, then two copies at once
+(separate processes, one torch thread each, alternating over rounds); 2 x alone / pair is the most
+any two workers can gain here, whatever the harness does.
 Run: .venv/bin/python bench/bench_tune.py --trials 12
 """
 
@@ -11,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -59,12 +63,44 @@ def run_study(trials: int, jobs: int, pruner: str) -> tuple[float, int, int]:
     return wall, len(finished), len(pruned)
 
 
+SCALING_RUN = ["ddqn-initial", "--set", "budget.episodes=null", "--set", "budget.timesteps=4000"]
+
+
+def _training_process(run_dir: Path) -> subprocess.Popen[bytes]:
+    env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(Path(__file__).parent.parent)}
+    command = [sys.executable, "-m", "harness.train", *SCALING_RUN, "--no-test", "--no-progress"]
+    command += ["--threads", "1", "--run-dir", str(run_dir)]
+    return subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def machine_scaling(rounds: int = 2) -> float:
+    """2 x (wall of one run alone) / (wall of two identical runs at once), median over rounds."""
+    ratios = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for index in range(rounds):
+            start = time.perf_counter()
+            if _training_process(Path(tmp) / f"alone-{index}").wait() != 0:
+                raise RuntimeError("the scaling run failed")
+            alone = time.perf_counter() - start
+            start = time.perf_counter()
+            pair = [_training_process(Path(tmp) / f"pair-{index}-{k}") for k in range(2)]
+            if any(process.wait() != 0 for process in pair):
+                raise RuntimeError("the scaling run failed")
+            together = time.perf_counter() - start
+            ratios.append(2 * alone / together)
+            print(f"scaling round {index}: alone {alone:.1f} s, two at once {together:.1f} s", flush=True)
+    return statistics.median(ratios)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--trials", type=int, default=12, help="trials per study (default 12)")
+    parser.add_argument("--no-scaling", action="store_true", help="skip the machine's two-process ceiling")
     args = parser.parse_args()
+    if not args.no_scaling:
+        print(f"machine ceiling, two processes / one: {machine_scaling():.2f}x", flush=True)
     results = {}
     for label, jobs, pruner in (
         ("jobs 1, unpruned", 1, "none"),
