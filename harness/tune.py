@@ -281,7 +281,15 @@ def parser() -> ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = vars(parser().parse_args(argv))
     settings = TuneSettings(**{**args, "enqueue": tuple(args["enqueue"])})
-    outcome = run_study(settings)
+    try:
+        outcome = run_study(settings)
+    except KeyboardInterrupt:
+        print(
+            "interrupted: finished trials are kept in the study's storage and the ones in progress "
+            "are marked failed; re-run the same command to go on",
+            file=sys.stderr,
+        )
+        return 130
     counts = outcome.counts
     print(
         f"{outcome.finished} finished ({counts['complete']} complete, {counts['pruned']} pruned, "

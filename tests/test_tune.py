@@ -19,6 +19,7 @@ from optuna.trial import TrialState
 from harness.config import load_experiment
 from harness.errors import HarnessError
 from harness.study import STUDIES_DIR, load_study, objective_value, run_trial
+from harness.study_outputs import FINISHED
 from harness.tune import TuneSettings, run_study
 from harness.yamlio import read_mapping
 
@@ -301,3 +302,34 @@ def test_enqueue_tries_a_tuned_rows_params_first_and_refuses_what_the_space_lack
         "policy.net_arch": "16",
         "optimizer": "adam",
     }
+
+
+def test_ctrl_c_on_two_workers_is_one_message_and_exit_130_then_resumes(tmp_path):
+    """Ctrl-C reaches the whole process group, as a terminal sends it: no traceback, and the same
+    command goes on from the finished trials."""
+    command = [sys.executable, "-m", "harness.tune", TINY, "--trials", "40", "--jobs", "2", "--no-progress"]
+    env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(ROOT)}
+    process = subprocess.Popen(
+        command,
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    journal = tmp_path / "runs" / "studies" / "tiny-study" / "journal.log"
+    deadline = time.time() + 300
+    while not (
+        journal.is_file() and len(journal_study(tmp_path, "tiny-study").get_trials(states=FINISHED)) >= 2
+    ):
+        assert process.poll() is None and time.time() < deadline, process.communicate()
+        time.sleep(0.2)
+    os.killpg(process.pid, signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err
+    assert "Traceback" not in err and "re-run the same command to go on" in err
+    finished = len(journal_study(tmp_path, "tiny-study").get_trials(states=FINISHED))
+    resumed = tune(TINY, "--trials", str(finished + 1), cwd=tmp_path)
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"{finished} of {finished + 1} trials finished" in resumed.stdout
