@@ -60,6 +60,9 @@ def _worker(tasks: Any, events: Any, threads: int, parent: int) -> None:
             task.function(*task.args)
             events.put(Event("done", task.key))
         except KeyboardInterrupt:
+            # A terminal's Ctrl-C reaches this worker twice (its process group, then the parent's
+            # forward): the second must not land in the interpreter's exit handlers as a traceback.
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
             events.put(Event("interrupted", task.key))
             return
         except Exception as error:  # reported to the parent; a run folder's status holds it too

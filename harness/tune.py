@@ -10,6 +10,7 @@ history.png, importance.png, best.yaml (an experiment harness.train accepts) and
 
 from __future__ import annotations
 
+import logging
 import os
 import socket
 import sys
@@ -104,9 +105,20 @@ def _objective(study_def: StudyDef, trials_dir: Path, seeds: list[int]) -> Calla
     return objective
 
 
+class _InterruptedTrialLine(logging.Filter):
+    """Optuna's "Trial N failed" warning for a Ctrl-C, as its one line without the traceback."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        kind = record.exc_info[0] if record.exc_info else None
+        if kind is not None and issubclass(kind, KeyboardInterrupt):
+            record.exc_info = None
+        return True
+
+
 def worker(settings: TuneSettings, index: int) -> None:
     """One optimisation loop against the shared storage (a process of its own when --jobs > 1)."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    logging.getLogger("optuna.study._optimize").addFilter(_InterruptedTrialLine())
     study_def = load_study(settings.method)
     pruner: optuna.pruners.BasePruner = (
         optuna.pruners.MedianPruner(**{"n_startup_trials": 5, "n_warmup_steps": 2, **study_def.pruner})
