@@ -58,9 +58,14 @@ def run_folder(folder: Path, trial: int, seed: int) -> Path:
 
 
 def top_trials(study: optuna.Study, count: int) -> list[FrozenTrial]:
-    """The ``count`` complete trials with the highest values (ties: the earlier trial)."""
+    """The ``count`` complete trials with the highest values (ties: the earlier trial), then every
+    other complete trial that was enqueued (``--enqueue``: an earlier study's pick, whatever this
+    study's value says of it: the validation, not the trial value, judges a configuration)."""
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    return sorted(complete, key=lambda t: (-(t.value or 0.0), t.number))[:count]
+    top = sorted(complete, key=lambda t: (-(t.value or 0.0), t.number))[:count]
+    chosen = {t.number for t in top}
+    enqueued = [t for t in complete if "fixed_params" in t.system_attrs and t.number not in chosen]
+    return top + sorted(enqueued, key=lambda t: t.number)
 
 
 def choose(candidates: list[Candidate]) -> Candidate:
@@ -133,9 +138,9 @@ def write_validation(
         )
     write_atomic(study_dir / "validation.csv", "\n".join(lines) + "\n")
     header = (
-        f"# Validation of study {study.study_name}\n\nThe top {len(candidates)} complete trials, each "
-        f"retrained on {len(VALIDATION_SEEDS)} fresh seeds with the trial budget and tested on 100 "
-        "held-out episodes; chosen by the worst seed, then the mean.\n\n"
+        f"# Validation of study {study.study_name}\n\nThe top complete trials (and any enqueued one), "
+        f"{len(candidates)} in all, each retrained on {len(VALIDATION_SEEDS)} fresh seeds with the trial "
+        "budget and tested on 100 held-out episodes; chosen by the worst seed, then the mean.\n\n"
     )
     write_atomic(study_dir / "validation.md", header + "\n".join(table) + "\n")
     trial = study.trials[best.trial]

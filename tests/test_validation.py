@@ -197,3 +197,16 @@ def test_keep_best_leaves_the_model_of_the_best_evaluation_when_the_stop_never_f
     assert last_mean == means[-1] and evaluations[-1]["kept"] == "1"
     with pytest.raises(HarnessError, match="budget.eval_stop must be"):
         load_experiment("dqn-zoo", ["budget.eval_stop={every: 1000, episodes: 10, score: 500, keep_best: 1}"])
+
+
+def test_enqueued_trials_are_validated_whatever_their_value():
+    from harness.validation import top_trials
+
+    study = optuna.create_study(direction="maximize")
+    distribution = {"x": optuna.distributions.FloatDistribution(0.0, 1.0)}
+    study.enqueue_trial({"x": 0.1})  # an earlier study's pick: a low value here
+    for value in (10.0, 300.0, 200.0, 250.0):  # trial 0 is the enqueued one
+        study.tell(study.ask(distribution), value)
+    assert study.trials[0].params == {"x": 0.1}
+    assert [t.number for t in top_trials(study, 2)] == [1, 3, 0]  # the top two, then the enqueued one
+    assert [t.number for t in top_trials(study, 4)] == [1, 3, 2, 0]  # already among the top: once
