@@ -1,17 +1,17 @@
-# Best trial of the Optuna study in studies/dqn.yaml (python -m harness.tune dqn --trials 16 --jobs 2),
-# copied from runs/studies/dqn/best.yaml. It stops once 10 greedy evaluation episodes score 500.
-description: 'dqn tuned: study dqn, trial 16'
-method: dqn                 # no target network: Y = r + gamma * max_a Q(s', a) (target_mode online)
+# Validated pick of the 3-seed Optuna study in studies/dqn.yaml (101 trials; python -m harness.tune dqn
+# --study-name dqn-3seed --storage docs/studies/dqn-3seed/journal.log --trials 100 --jobs 2 --enqueue dqn-tuned
+# --validate), copied from its best.yaml: the top 5 trials and the enqueued earlier pick (trial 0, the
+# 2026-12-12 dqn-tuned's params) on 5 validation seeds, chosen by the worst seed
+# (docs/studies/dqn-3seed/validation.md): the earlier pick won. It stops after three evaluations in a
+# row of 10 greedy episodes at 500 and otherwise keeps its best-evaluated parameters.
+description: 'dqn tuned: study dqn-3seed, trial 0'
+method: dqn
 paper_score: null
 group: tuned
-baselines: [dqn-v2, dqn-zoo]       # the study's base row and the zoo row: the report's probability of improvement
-estimate_s: 30          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 90
 env:
   id: CartPole-v1
   terminal_reward: -100
-  observation: state
-  frame_stack: 1
-  n_envs: 1
 policy:
   net_arch:
   - 64
@@ -29,7 +29,7 @@ algo:
   batch_size: 128
   train_freq: 4
   gradient_steps: 4
-  loss: mse
+  loss: keras_mse
   max_grad_norm: null
   exploration_initial_eps: 1.0
   exploration_final_eps: 0.01
@@ -41,14 +41,19 @@ budget:
     every: 1000
     episodes: 10
     score: 500
+    consecutive: 3
+    keep_best: true
   episodes: null
 test:
   episodes: 100
+baselines:
+- dqn-v2
+- dqn-zoo
 provenance:
-  study: dqn
-  trial: 16
-  value: 466.3
-  date: '2026-12-12'
+  study: dqn-3seed
+  trial: 0
+  value: 190.28
+  date: '2026-12-14'
   study_file: dqn.yaml
   params:
     policy.optimizer: adam
@@ -65,3 +70,27 @@ provenance:
     - 64
     algo.train_freq: 4
     algo.gradient_steps: 4
+  trial_seeds:
+  - 100000
+  - 100001
+  - 100002
+  trial_seed_values:
+  - 190.28
+  - 443.98
+  - 224.36
+  validation:
+    seeds:
+    - 200000
+    - 200001
+    - 200002
+    - 200003
+    - 200004
+    test_means:
+    - 494.48
+    - 500.0
+    - 399.34
+    - 406.98
+    - 500.0
+    worst: 399.34
+    mean: 460.16
+    candidates: 6
