@@ -22,6 +22,7 @@ from harness.study import STUDIES_DIR, load_study, objective_value, run_trial
 from harness.study_outputs import FINISHED
 from harness.tune import TuneSettings, run_study
 from harness.yamlio import read_mapping
+from tests.quick_run import default_sigint
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -317,6 +318,7 @@ def test_ctrl_c_on_two_workers_is_one_message_and_exit_130_then_resumes(tmp_path
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        preexec_fn=default_sigint,  # a shell's background job (make test &) starts with SIGINT ignored
     )
     journal = tmp_path / "runs" / "studies" / "tiny-study" / "journal.log"
     deadline = time.time() + 300
