@@ -3,7 +3,11 @@ method: ppo
 base: ppo
 zoo: ppo-zoo  # the zoo row the tuned row is compared with
 trial:
-  budget: {timesteps: 40000, eval_stop: {every: 2000, episodes: 10, score: 500}}
+  # Three evaluations in a row of 10 greedy episodes at 500 stop a trial; a run that never stops keeps
+  # its best-evaluated parameters.
+  budget:
+    timesteps: 40000
+    eval_stop: {every: 2000, episodes: 10, score: 500, consecutive: 3, keep_best: true}
   eval_every: 4000
   eval_episodes: 5
   # 3 training seeds a trial (100000-100002), scored by the worst: one lucky seed no longer carries a
