@@ -1,17 +1,16 @@
-# Best trial of the Optuna study in studies/ppo.yaml (python -m harness.tune ppo --trials 16 --jobs 2),
-# copied from runs/studies/ppo/best.yaml. It stops once 10 greedy evaluation episodes score 500.
-description: 'ppo tuned: study ppo, trial 1'
+# Validated pick of the 3-seed Optuna study in studies/ppo.yaml (41 trials; python -m harness.tune ppo
+# --study-name ppo-3seed --storage docs/studies/ppo-3seed/journal.log --trials 40 --jobs 2 --enqueue ppo-tuned
+# --validate), copied from its best.yaml: the top 5 trials on 5 validation seeds, chosen by the worst seed
+# (docs/studies/ppo-3seed/validation.md). It stops after three evaluations in a row of 10 greedy
+# episodes at 500 and otherwise keeps its best-evaluated parameters.
+description: 'ppo tuned: study ppo-3seed, trial 0'
 method: ppo
 paper_score: null
 group: tuned
-baselines: [ppo, ppo-zoo]       # the study's base row and the zoo row: the report's probability of improvement
-estimate_s: 20          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 40
 env:
   id: CartPole-v1
   terminal_reward: 0
-  observation: state
-  frame_stack: 1
-  n_envs: 1
 policy:
   net_arch:
     pi:
@@ -43,14 +42,19 @@ budget:
     every: 2000
     episodes: 10
     score: 500
+    consecutive: 3
+    keep_best: true
   episodes: null
 test:
   episodes: 100
+baselines:
+- ppo
+- ppo-zoo
 provenance:
-  study: ppo
-  trial: 1
-  value: 500.0
-  date: '2026-12-12'
+  study: ppo-3seed
+  trial: 0
+  value: 435.74
+  date: '2026-12-14'
   study_file: ppo.yaml
   params:
     algo.learning_rate: 0.0004130399570052625
@@ -62,3 +66,27 @@ provenance:
     algo.n_epochs: 30
     algo.vf_n_epochs: 23
     algo.target_kl: 0.024220856951494747
+  trial_seeds:
+  - 100000
+  - 100001
+  - 100002
+  trial_seed_values:
+  - 435.74
+  - 449.66
+  - 457.68
+  validation:
+    seeds:
+    - 200000
+    - 200001
+    - 200002
+    - 200003
+    - 200004
+    test_means:
+    - 500.0
+    - 500.0
+    - 500.0
+    - 500.0
+    - 500.0
+    worst: 500.0
+    mean: 500.0
+    candidates: 5
