@@ -23,12 +23,12 @@ sys.path.insert(0, str(ROOT))
 from harness.config import load_experiment  # noqa: E402
 from harness.reproduce import ReproduceSettings, run  # noqa: E402
 from harness.rundata import read_test  # noqa: E402
+from harness.stats import SOLVED  # noqa: E402
 
 RULES = {
     "1x10": "{every: 1000, episodes: 10, score: 500}",
     "3x10": "{every: 1000, episodes: 10, score: 500, consecutive: 3}",
 }
-SOLVED = 475.0
 
 
 def main() -> None:
@@ -75,7 +75,7 @@ def main() -> None:
         solved = sum(r[4] >= SOLVED for r in rows)
         print(
             f"{rule}: fired on {fired}/{len(rows)} seeds, fooled {fooled} of those, "
-            f"seeds >= 475: {solved}/{len(rows)}"
+            f"seeds >= {SOLVED:g}: {solved}/{len(rows)}"
         )
 
 

@@ -15,7 +15,7 @@ import pandas as pd
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.rundata import RunData, finished_runs, test_episodes_text
 from harness.rundir import RUNS_DIR, write_atomic
-from harness.stats import iqm, mean_ci
+from harness.stats import SOLVED, iqm, mean_ci
 
 RESULTS_DIR = Path("results")
 CURVES = ("loss", "score", "q_value", "reward", "accuracy")  # the paper's figures 2-11
@@ -47,6 +47,11 @@ def first_500(episodes: pd.DataFrame) -> tuple[int, int, float] | None:
     return int(first["episode"]), int(first["timesteps"]), float(first["wall_s"])
 
 
+def _final_walls(runs: list[RunData]) -> list[float]:
+    """Each run's training wall seconds: its last episode's (evaluations during training included)."""
+    return [float(run.episodes["wall_s"].iloc[-1]) for run in runs]
+
+
 def summarise(name: str, runs: list[RunData]) -> dict[str, Any]:
     """One summary row: test means over seeds with their CI and IQM, time to the first 500."""
     scores = np.array([run.test["mean"] for run in runs], dtype=float)
@@ -67,16 +72,13 @@ def summarise(name: str, runs: list[RunData]) -> dict[str, Any]:
         "timesteps_to_500": float(np.mean([hit[1] for hit in reached])) if reached else None,
         "wall_s_to_500": float(np.mean([hit[2] for hit in reached])) if reached else None,
         "reached_500": len(reached),
-        "wall_s": float(np.mean([run.episodes["wall_s"].iloc[-1] for run in runs])),
+        "wall_s": float(np.mean(_final_walls(runs))),
     }
-
-
-SOLVED = 475.0  # gymnasium's reward_threshold for CartPole-v1
 
 
 def _median_wall(runs: list[RunData]) -> float:
     """Median training wall seconds of the runs (evaluations during training included)."""
-    return float(np.median([run.episodes["wall_s"].iloc[-1] for run in runs]))
+    return float(np.median(_final_walls(runs)))
 
 
 def tuned_markdown(summary: pd.DataFrame, found: dict[str, list[RunData]]) -> list[str]:

@@ -10,6 +10,7 @@ import numpy as np
 from scipy import stats
 
 Array = np.ndarray[Any, Any]
+SOLVED = 475.0  # gymnasium's reward_threshold for CartPole-v1: a test mean at least this solves it
 RESAMPLES = 10_000
 BAND_RESAMPLES = 2_000
 

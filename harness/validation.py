@@ -23,12 +23,12 @@ from harness.episodes import VALIDATION_SEED_BASE
 from harness.progress import Budget
 from harness.rundata import read_test
 from harness.rundir import is_finished, write_atomic
+from harness.stats import SOLVED
 from harness.study import StudyDef, trial_raw
 from harness.study_outputs import tuned_experiment
 from harness.yamlio import dump_yaml
 
 VALIDATION_SEEDS = tuple(VALIDATION_SEED_BASE + index for index in range(5))
-SOLVED = 475.0  # gymnasium's reward_threshold for CartPole-v1
 
 
 @dataclass(frozen=True)
