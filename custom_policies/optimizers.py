@@ -36,9 +36,8 @@ class ChunkedRMSprop(th.optim.RMSprop):
 
     def __init__(self, params: Any, *args: Any, fuse_large: bool = False, **kwargs: Any) -> None:
         super().__init__(params, *args, **kwargs)
-        self.fuse_large = fuse_large
         self._fused = CompiledStep(
-            _rmsprop_pass,
+            functools.partial(self._update, out=None),  # whole tensors: one compiled loop, no temporaries
             "RMSprop update of the large tensors",
             enabled=fuse_large,
             switch="policy.optimizer_kwargs.fuse_large: false",
@@ -89,7 +88,7 @@ class ChunkedRMSprop(th.optim.RMSprop):
                         bucket.append(tensor)
                 elif not (param.is_contiguous() and grad.is_contiguous() and square_avg.is_contiguous()):
                     self._update(param, grad, square_avg, alpha, eps, lr, out=None)  # e.g. channels_last
-                elif self.fuse_large and compile_available():
+                elif self._fused.enabled and compile_available():
                     self._fused(param, grad, square_avg, alpha, eps, lr)
                 else:
                     out = param.new_empty(self.chunk_elements)  # reused by every chunk
@@ -123,14 +122,6 @@ class ChunkedRMSprop(th.optim.RMSprop):
         denominators = th._foreach_sqrt(square_avgs)
         th._foreach_add_(denominators, eps)
         th._foreach_addcdiv_(params, grads, denominators, value=-lr)
-
-
-def _rmsprop_pass(
-    param: th.Tensor, grad: th.Tensor, square_avg: th.Tensor, alpha: float, eps: float, lr: float
-) -> None:
-    """torch's RMSprop arithmetic on whole tensors: what ``fuse_large`` compiles into one loop."""
-    square_avg.mul_(alpha).addcmul_(grad, grad, value=1 - alpha)
-    param.addcdiv_(grad, square_avg.sqrt().add_(eps), value=-lr)
 
 
 def compilable_step(optimizer: th.optim.Optimizer) -> Callable[[], Any]:
