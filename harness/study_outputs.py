@@ -67,7 +67,8 @@ def tuned_experiment(
     config["description"] = f"{study_def.method} tuned: study {study.study_name}, trial {trial.number}"
     config["paper_score"] = None
     config["group"] = "tuned"
-    config["baselines"] = list(dict.fromkeys([study_def.base, *([study_def.zoo] if study_def.zoo else [])]))
+    zoo = [study_def.zoo] if study_def.zoo not in (None, study_def.base) else []  # qrdqn: base is the zoo row
+    config["baselines"] = [study_def.base, *zoo]
     provenance: dict[str, Any] = {
         "study": study.study_name,
         "trial": trial.number,

@@ -115,10 +115,13 @@ class _InterruptedTrialLine(logging.Filter):
         return True
 
 
+_INTERRUPTED_TRIAL_LINE = _InterruptedTrialLine()  # one instance: addFilter keeps it once per process
+
+
 def worker(settings: TuneSettings, index: int) -> None:
     """One optimisation loop against the shared storage (a process of its own when --jobs > 1)."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    logging.getLogger("optuna.study._optimize").addFilter(_InterruptedTrialLine())
+    logging.getLogger("optuna.study._optimize").addFilter(_INTERRUPTED_TRIAL_LINE)
     study_def = load_study(settings.method)
     pruner: optuna.pruners.BasePruner = (
         optuna.pruners.MedianPruner(**{"n_startup_trials": 5, "n_warmup_steps": 2, **study_def.pruner})
