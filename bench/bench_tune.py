@@ -29,10 +29,13 @@ from optuna.trial import TrialState
 STUDY = Path(__file__).with_name("bench-study.yaml")
 
 
+def _env() -> dict[str, str]:
+    return {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(Path(__file__).parent.parent)}
+
+
 def run_study(trials: int, jobs: int, pruner: str) -> tuple[float, int, int]:
     """Wall seconds, finished trials and pruned trials of one fresh study."""
     with tempfile.TemporaryDirectory() as tmp:
-        env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(Path(__file__).parent.parent)}
         start = time.perf_counter()
         subprocess.run(
             [
@@ -49,7 +52,7 @@ def run_study(trials: int, jobs: int, pruner: str) -> tuple[float, int, int]:
                 "--no-progress",
             ],
             cwd=tmp,
-            env=env,
+            env=_env(),
             check=True,
             capture_output=True,
         )
@@ -67,10 +70,9 @@ SCALING_RUN = ["ddqn-initial", "--set", "budget.episodes=null", "--set", "budget
 
 
 def _training_process(run_dir: Path) -> subprocess.Popen[bytes]:
-    env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(Path(__file__).parent.parent)}
     command = [sys.executable, "-m", "harness.train", *SCALING_RUN, "--no-test", "--no-progress"]
     command += ["--threads", "1", "--run-dir", str(run_dir)]
-    return subprocess.Popen(command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return subprocess.Popen(command, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def machine_scaling(rounds: int = 2) -> float:

@@ -30,12 +30,12 @@ DATA = Path(__file__).parent / "data"
 TINY, NAN = str(DATA / "tiny-study.yaml"), str(DATA / "nan-study.yaml")
 
 
-def tune(*args: str, cwd: Path, wait: bool = True):
+def tune(*args: str, cwd: Path, wait: bool = True, **popen):
     command = [sys.executable, "-m", "harness.tune", *args, "--no-progress"]
     env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(Path(__file__).parent.parent)}
     if not wait:
         return subprocess.Popen(
-            command, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+            command, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen
         )
     return subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True, timeout=600)
 
@@ -308,15 +308,14 @@ def test_enqueue_tries_a_tuned_rows_params_first_and_refuses_what_the_space_lack
 def test_ctrl_c_on_two_workers_is_one_message_and_exit_130_then_resumes(tmp_path):
     """Ctrl-C reaches the whole process group, as a terminal sends it: no traceback, and the same
     command goes on from the finished trials."""
-    command = [sys.executable, "-m", "harness.tune", TINY, "--trials", "40", "--jobs", "2", "--no-progress"]
-    env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(ROOT)}
-    process = subprocess.Popen(
-        command,
+    process = tune(
+        TINY,
+        "--trials",
+        "40",
+        "--jobs",
+        "2",
         cwd=tmp_path,
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
+        wait=False,
         start_new_session=True,
         preexec_fn=default_sigint,  # a shell's background job (make test &) starts with SIGINT ignored
     )
