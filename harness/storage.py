@@ -90,6 +90,29 @@ def _rdb_storage(url: str, heartbeat: int, grace: int) -> RDBStorage:
     raise AssertionError("unreachable")
 
 
+def settle_running(study: optuna.Study, storage: optuna.storages.BaseStorage) -> int:
+    """Fail the trials whose worker died, once their heartbeat is stale; returns how many stay running.
+
+    Optuna fails a stale trial (and :class:`RetryHeartbeatStaleTrialCallback` queues its retry) only
+    when some worker starts another trial. A worker killed near the end of a study leaves its trial
+    RUNNING for good; this waits at most one grace period plus a heartbeat for such trials, so the
+    study ends with them failed and their retries waiting for the next run. Trials that keep beating
+    (another machine's workers) are left alone.
+    """
+    if not isinstance(storage, RDBStorage) or storage.get_heartbeat_interval() is None:
+        return 0
+    beat = storage.heartbeat_interval or 0
+    deadline = time.monotonic() + (storage.grace_period or 2 * beat) + beat + 1
+    while True:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ExperimentalWarning)
+            optuna.storages.fail_stale_trials(study)
+        running = len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)))
+        if not running or time.monotonic() > deadline:
+            return running
+        time.sleep(0.5)
+
+
 def open_storage(url: str | None, study_dir: Path, heartbeat: int, grace: int) -> optuna.storages.BaseStorage:
     """The journal file under ``study_dir`` by default, else an RDB URL with heartbeats."""
     if url is None or is_journal(url):

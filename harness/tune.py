@@ -28,7 +28,7 @@ from harness.config import load_raw
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.pool import Event, Task, run_tasks, threads_per_worker
 from harness.rundir import RUNS_DIR
-from harness.storage import open_storage, redact
+from harness.storage import open_storage, redact, settle_running
 from harness.study import StudyDef, load_study, run_trial, space_params, trial_seeds
 from harness.study_outputs import FINISHED, write_outputs
 
@@ -194,8 +194,9 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
         from harness.cluster import check_cluster_storage
 
         check_cluster_storage(settings.ray, settings.storage)  # before any storage is opened
+    storage = settings.storage_handle()
     study = optuna.create_study(
-        study_name=settings.name, storage=settings.storage_handle(), direction="maximize", load_if_exists=True
+        study_name=settings.name, storage=storage, direction="maximize", load_if_exists=True
     )
     for params in queued:  # before any worker samples; params the study already tried are skipped
         study.enqueue_trial(params, skip_if_exists=True)
@@ -209,6 +210,8 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
         worker(settings, 0)
     else:
         failures = _workers(settings, study)
+    if still := settle_running(study, storage):
+        print(f"study {settings.name}: {still} trials still marked running (their workers keep beating)")
     trials = study.get_trials(deepcopy=False)
     counts = {state.name.lower(): sum(t.state == state for t in trials) for state in TrialState}
     best = write_outputs(study, study_def, settings.study_dir)

@@ -19,6 +19,7 @@ from harness.cluster import SCRATCH_ENV
 from harness.errors import HarnessError
 from harness.reproduce import ReproduceSettings, main, run
 from harness.rundir import is_finished
+from harness.study_outputs import FINISHED
 from harness.tune import TuneSettings, run_study
 from tests.quick_run import comparable
 
@@ -126,7 +127,11 @@ def test_tune_workers_on_ray_share_postgres_and_a_killed_nodes_trial_is_retried(
     retried = [
         t for t in study.trials if RetryHeartbeatStaleTrialCallback.retried_trial_number(t) == killed.number
     ]
+    # retried by a worker that started another trial after the grace period, else queued for the next
+    # run when the study reached its count first (settle_running, at the end of run_study)
     assert retried and retried[0].params == killed.params
+    assert retried[0].state in (*FINISHED, TrialState.WAITING)
+    assert not study.get_trials(states=(TrialState.RUNNING,))
 
 
 def test_a_journal_file_is_refused_on_a_multi_node_cluster(cluster, tmp_path, monkeypatch):

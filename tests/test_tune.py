@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -209,6 +210,37 @@ def test_killed_worker_trial_is_failed_and_retried(tmp_path, postgres_url):
     ]
     assert retried and retried[0].params == killed.params
     assert len(study.get_trials(states=(TrialState.COMPLETE, TrialState.PRUNED))) >= 3
+
+
+def test_a_dead_workers_trial_is_failed_at_the_end_and_a_beating_one_is_left_alone(tmp_path, postgres_url):
+    """Optuna fails stale trials only when a trial starts; settle_running does it when a study ends."""
+    from harness.storage import open_storage, settle_running
+
+    storage = open_storage(postgres_url, tmp_path, heartbeat=1, grace=1)
+    study = optuna.create_study(study_name="settle", storage=storage)
+    dead, alive = study.ask({"x": optuna.distributions.FloatDistribution(0, 1)}), study.ask()
+    storage.record_heartbeat(dead._trial_id)  # one beat, then its worker is gone
+    stop = threading.Event()
+
+    def beat() -> None:
+        while not stop.is_set():
+            storage.record_heartbeat(alive._trial_id)
+            time.sleep(0.3)
+
+    beater = threading.Thread(target=beat)
+    beater.start()
+    try:
+        assert settle_running(study, storage) == 1
+    finally:
+        stop.set()
+        beater.join()
+    trials = study.get_trials()
+    assert trials[dead.number].state == TrialState.FAIL
+    assert trials[alive.number].state == TrialState.RUNNING
+    (retry,) = [t for t in trials if RetryHeartbeatStaleTrialCallback.retried_trial_number(t) == dead.number]
+    assert retry.state == TrialState.WAITING and retry.params == trials[dead.number].params
+    journal = open_storage(None, tmp_path, heartbeat=1, grace=1)
+    assert settle_running(optuna.create_study(storage=journal), journal) == 0  # no heartbeats: nothing to do
 
 
 @pytest.mark.parametrize(
