@@ -116,8 +116,9 @@ def settle_running(study: optuna.Study, storage: optuna.storages.BaseStorage) ->
 def open_storage(url: str | None, study_dir: Path, heartbeat: int, grace: int) -> optuna.storages.BaseStorage:
     """The journal file under ``study_dir`` by default, else an RDB URL with heartbeats."""
     if url is None or is_journal(url):
-        study_dir.mkdir(parents=True, exist_ok=True)
-        return JournalStorage(JournalFileBackend(url or str(study_dir / "journal.log")))
+        path = Path(url) if url else study_dir / "journal.log"
+        path.parent.mkdir(parents=True, exist_ok=True)  # a new study's folder, as for the default
+        return JournalStorage(JournalFileBackend(str(path)))
     full = normalize(url)
     try:
         return _rdb_storage(full, heartbeat, grace)

@@ -53,7 +53,7 @@ class TuneSettings:
     pruner: str = "median"
     progress: bool = True
     ray: str | None = None  # a Ray cluster address: the --jobs workers run as tasks there
-    enqueue: tuple[str, ...] = ()  # tuned experiments whose provenance params are tried first
+    enqueue: tuple[str, ...] = ()  # experiments whose (provenance) params are tried first
 
     def __post_init__(self) -> None:
         if (
@@ -233,11 +233,17 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
 
 
 def enqueued_params(study_def: StudyDef, experiment: str) -> dict[str, Any]:
-    """The study params of ``experiment``'s ``provenance.params`` (a tuned row or a best.yaml)."""
+    """The study params of ``experiment``: its ``provenance.params`` (a tuned row or a best.yaml), else
+    its own values (a zoo or paper row), e.g. to start a study from the configuration it must beat."""
     raw, path = load_raw(experiment)
     overrides = (raw.get("provenance") or {}).get("params")
     if not isinstance(overrides, dict):
-        raise HarnessError(f"--enqueue {experiment}: {path} lacks provenance.params, which tuned rows carry")
+        overrides = {
+            f"{section}.{key}": value
+            for section, values in raw.items()
+            if isinstance(values, dict)
+            for key, value in values.items()
+        }
     return space_params(study_def, overrides, f"--enqueue {experiment} ({path})")
 
 
@@ -273,8 +279,8 @@ def parser() -> ArgumentParser:
         action="append",
         default=[],
         metavar="EXPERIMENT",
-        help="try this tuned experiment's params (provenance.params) first, e.g. a best.yaml from an "
-        "earlier study (repeatable; skipped when the study already holds them)",
+        help="try this experiment's params first: a tuned row's or a best.yaml's provenance.params, else "
+        "the row's own values, e.g. the zoo row (repeatable; skipped when the study already holds them)",
     )
     parser.add_argument("--sampler-seed", type=int, default=0, help="TPE seed (worker i uses seed + i)")
     parser.add_argument(

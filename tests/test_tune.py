@@ -291,6 +291,9 @@ def test_run_study_as_a_library_call(tmp_path, monkeypatch):
     assert (tmp_path / "runs" / "studies" / "tiny-study" / "best.yaml").is_file()
     with pytest.raises(HarnessError, match="--trials, --jobs and --seeds-per-trial"):
         TuneSettings(TINY, trials=0)
+    journal = tmp_path / "docs" / "studies" / "kept" / "journal.log"  # a folder that does not exist yet
+    assert run_study(TuneSettings(TINY, trials=1, storage=str(journal), progress=False)).finished == 1
+    assert journal.is_file()
 
 
 def test_the_storage_password_never_reaches_output_or_files(tmp_path, postgres_url):
@@ -305,7 +308,7 @@ def test_the_storage_password_never_reaches_output_or_files(tmp_path, postgres_u
     assert files and not [p for p in files if password.encode() in p.read_bytes()]
 
 
-def test_enqueue_tries_a_tuned_rows_params_first_and_refuses_what_the_space_lacks(tmp_path, monkeypatch):
+def test_enqueue_tries_a_rows_params_first_and_refuses_what_the_space_lacks(tmp_path, monkeypatch):
     from harness.study import load_study, overrides_for, space_params
     from harness.tune import enqueued_params
 
@@ -324,10 +327,20 @@ def test_enqueue_tries_a_tuned_rows_params_first_and_refuses_what_the_space_lack
     chosen = {"algo.learning_rate": 1.5e-3, "algo.learning_starts": 150, "policy.net_arch": [16]}
     chosen |= {"policy.optimizer": "adam", "policy.optimizer_kwargs": {"eps": 1.0e-7}}
     best.write_text(yaml.safe_dump({**raw, "provenance": {"params": chosen}}))
-    with pytest.raises(HarnessError, match="lacks provenance.params"):
-        run_study(TuneSettings(TINY, trials=1, progress=False, enqueue=("ddqn-initial",)))
+    with pytest.raises(HarnessError, match=r"ddqn-initial .*learning_starts=999 is outside space"):
+        run_study(TuneSettings(TINY, trials=1, progress=False, enqueue=("ddqn-initial",)))  # its own values
     assert not (tmp_path / "runs").exists()  # refused before the storage was created
     run_study(TuneSettings(TINY, trials=1, progress=False, enqueue=(str(best),)))
+    assert enqueued_params(load_study("qrdqn"), "qrdqn-zoo") == {  # a row without provenance: its values
+        "algo.learning_rate": 2.3e-3,
+        "algo.gamma": 0.99,
+        "algo.batch_size": 64,
+        "algo.target_update_interval": 10,
+        "algo.exploration_fraction": 0.16,
+        "algo.exploration_final_eps": 0.04,
+        "policy.n_quantiles": 10,
+        "train_freq": "256x128",
+    }
     first = journal_study(tmp_path, "tiny-study").trials[0]
     assert first.params == {
         "algo.learning_rate": 1.5e-3,
