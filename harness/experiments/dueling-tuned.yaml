@@ -1,17 +1,17 @@
-# Best trial of the Optuna study in studies/dueling-ddqn.yaml (python -m harness.tune dueling-ddqn --trials 16
-# --jobs 2), copied from runs/studies/dueling-ddqn/best.yaml. It stops once 10 greedy evaluation episodes score 500.
-description: 'dueling-ddqn tuned: study dueling-ddqn, trial 15'
-method: dueling-ddqn        # Double DQN targets, Q = V + A - mean(A) (target_mode double, dueling)
+# Validated pick of the 3-seed Optuna study in studies/dueling-ddqn.yaml (101 trials; python -m harness.tune
+# dueling-ddqn --study-name dueling-3seed --storage docs/studies/dueling-3seed/journal.log --trials 100
+# --jobs 2 --enqueue dueling-tuned --validate 5), copied from its best.yaml: the top 5 trials and the
+# enqueued 2026-12-12 pick on 5 validation seeds, chosen by the worst seed
+# (docs/studies/dueling-3seed/validation.md). It stops after three evaluations in a row of 10 greedy
+# episodes at 500 and otherwise keeps its best-evaluated parameters. No trial solved all 5 seeds.
+description: 'dueling-ddqn tuned: study dueling-3seed, trial 16'
+method: dueling-ddqn
 paper_score: null
 group: tuned
-baselines: [dueling-initial, dqn-zoo]       # the study's base row and the zoo row: the report's probability of improvement
-estimate_s: 50          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 35
 env:
   id: CartPole-v1
   terminal_reward: -100
-  observation: state
-  frame_stack: 1
-  n_envs: 1
 policy:
   net_arch:
   - 256
@@ -25,18 +25,18 @@ policy:
 algo:
   target_update_interval: episode
   tau: 0.99
-  learning_rate: 0.0003455389119038044
-  gamma: 0.9286226714637436
-  buffer_size: 50000
-  learning_starts: 238
+  learning_rate: 0.00016686319455393915
+  gamma: 0.9180754498620103
+  buffer_size: 10000
+  learning_starts: 339
   batch_size: 32
   train_freq: 4
   gradient_steps: 4
-  loss: mse
+  loss: keras_mse
   max_grad_norm: null
   exploration_initial_eps: 1.0
   exploration_final_eps: 0.01
-  exploration_decay: 0.9961313881948394
+  exploration_decay: 0.9916576554391517
 budget:
   timesteps: 20000
   stop_score: null
@@ -44,14 +44,19 @@ budget:
     every: 1000
     episodes: 10
     score: 500
+    consecutive: 3
+    keep_best: true
   episodes: null
 test:
   episodes: 100
+baselines:
+- dueling-initial
+- dqn-zoo
 provenance:
-  study: dueling-ddqn
-  trial: 15
-  value: 500.0
-  date: '2026-12-12'
+  study: dueling-3seed
+  trial: 16
+  value: 276.5
+  date: '2026-12-14'
   study_file: dueling-ddqn.yaml
   params:
     algo.tau: 0.99
@@ -59,15 +64,39 @@ provenance:
     policy.optimizer_kwargs:
       alpha: 0.95
       eps: 0.01
-    algo.learning_rate: 0.0003455389119038044
-    algo.gamma: 0.9286226714637436
+    algo.learning_rate: 0.00016686319455393915
+    algo.gamma: 0.9180754498620103
     algo.batch_size: 32
-    algo.buffer_size: 50000
-    algo.learning_starts: 238
-    algo.exploration_decay: 0.9961313881948394
+    algo.buffer_size: 10000
+    algo.learning_starts: 339
+    algo.exploration_decay: 0.9916576554391517
     policy.net_arch:
     - 256
     - 256
     algo.train_freq: 4
     algo.gradient_steps: 4
     algo.target_update_interval: episode
+  trial_seeds:
+  - 100000
+  - 100001
+  - 100002
+  trial_seed_values:
+  - 363.96
+  - 276.5
+  - 342.56
+  validation:
+    seeds:
+    - 200000
+    - 200001
+    - 200002
+    - 200003
+    - 200004
+    test_means:
+    - 413.97
+    - 359.33
+    - 409.36
+    - 497.03
+    - 352.16
+    worst: 352.16
+    mean: 406.37
+    candidates: 6
