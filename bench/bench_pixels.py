@@ -16,8 +16,12 @@
    Then the pixel agreement with pygame's frames over --states random states in the non-terminal
    box plus real trajectories, at downsample 2 and 4, and where any mismatch falls: within one
    pixel of an edge of the pygame frame (full resolution) or elsewhere.
+5. The paper cnn-dqn's greedy test (pygame frames, an untrained network, --test-episodes held-out
+   seeds): test frames/s one episode at a time (test.batch: 1, a batch-1 forward a step) against
+   cnn-dqn.yaml's test.batch, alternating over two rounds in this run, and that the scores agree.
 Run: make bench-pixels   (or .venv/bin/python bench/bench_pixels.py --steps 5 --threads 2)
-     one section: --only render (about a minute), --only preprocessing, --only cnn, --only agents
+     one section: --only render (about a minute), --only preprocessing, --only cnn, --only agents,
+     --only test
 """
 
 from __future__ import annotations
@@ -288,7 +292,36 @@ def render_section(frames: int, random_states: int, trajectory_states: int, chun
             )
 
 
-SECTIONS = ("preprocessing", "cnn", "agents", "render")
+SECTIONS = ("preprocessing", "cnn", "agents", "render", "test")
+
+
+def test_section(episodes: int, threads: int) -> None:
+    """Section 5: the cnn-dqn greedy test, one episode at a time against test.batch episodes at once."""
+    import dataclasses
+
+    from harness.build import build_model
+    from harness.config import load_experiment
+    from harness.envs import make_vec_env
+    from harness.episodes import held_out_seeds, run_episodes
+
+    th.set_num_threads(threads)
+    config = load_experiment("cnn-dqn")
+    model = build_model(config, make_vec_env(config, 0), 0)
+    seeds = held_out_seeds(episodes)
+    rates: dict[int, list[float]] = {1: [], config.test_batch: []}
+    scores: dict[int, list[int]] = {}
+    for _ in range(2):
+        for batch in rates:
+            start = time.perf_counter()
+            scores[batch] = run_episodes(model, dataclasses.replace(config, test_batch=batch), seeds)
+            rates[batch].append(sum(scores[batch]) / (time.perf_counter() - start))
+    one, many = (statistics.median(rates[b]) for b in rates)
+    print(f"cnn-dqn greedy test, {episodes} episodes ({sum(scores[1])} frames), {threads} threads:")
+    print(
+        f"  test.batch 1: {one:.1f} frames/s; test.batch {config.test_batch}: {many:.1f} frames/s "
+        f"({many / one:.2f}x)"
+    )
+    print(f"  same scores: {scores[1] == scores[config.test_batch]}")
 
 
 def main() -> None:
@@ -302,6 +335,7 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=os.cpu_count() or 1, help="torch threads")
     parser.add_argument("--states", type=int, default=10_000, help="random states for the render agreement")
     parser.add_argument("--trajectory-states", type=int, default=2000, help="visited states, the same check")
+    parser.add_argument("--test-episodes", type=int, default=100, help="greedy test episodes (section 5)")
     parser.add_argument("--only", choices=SECTIONS, help="run one section")
     args = parser.parse_args()
     run = set(SECTIONS) if args.only is None else {args.only}
@@ -316,6 +350,8 @@ def main() -> None:
             print(f"{experiment}: {rate:.1f} env steps/s while training ({args.threads} threads)", flush=True)
     if "render" in run:
         render_section(args.frames, args.states, args.trajectory_states)
+    if "test" in run:
+        test_section(args.test_episodes, args.threads)
 
 
 if __name__ == "__main__":

@@ -77,6 +77,9 @@ class Experiment:
     algo: Mapping[str, Any]
     budget: Budget
     test_episodes: int = 100
+    # greedy episodes (test and evaluations) played at once, their observations batched into one
+    # forward: a pixel network reads its weights once a step instead of once per episode
+    test_batch: int = 1
     paper_score: float | None = None
     group: str = "custom"
     estimate_s: float | None = None  # seconds per run on the 2-core reference machine
@@ -101,7 +104,7 @@ class Experiment:
             "policy": copy.deepcopy(dict(self.policy)),
             "algo": copy.deepcopy(dict(self.algo)),
             "budget": {**vars(self.budget), "eval_stop": None if stop is None else vars(stop).copy()},
-            "test": {"episodes": self.test_episodes},
+            "test": {"episodes": self.test_episodes, "batch": self.test_batch},
             "baselines": list(self.baselines),
         }
         if self.provenance is not None:
@@ -120,6 +123,7 @@ class Experiment:
             algo=dict(data.get("algo") or {}),
             budget=_budget(data.get("budget") or {}),
             test_episodes=int((data.get("test") or {}).get("episodes", 100)),
+            test_batch=int((data.get("test") or {}).get("batch", 1)),
             paper_score=data.get("paper_score"),
             group=str(data.get("group", "custom")),
             estimate_s=data.get("estimate_s"),
@@ -227,6 +231,7 @@ def validate(raw: Mapping[str, Any], source: str, name: str) -> Experiment:
         algo=algo,
         budget=_budget(raw["budget"]),
         test_episodes=(raw.get("test") or {}).get("episodes", 100),
+        test_batch=(raw.get("test") or {}).get("batch", 1),
         paper_score=raw.get("paper_score"),
         group=raw.get("group", "custom"),
         estimate_s=raw.get("estimate_s"),

@@ -44,7 +44,56 @@ def _episode_env(config: Experiment, video_dir: Path | None) -> VecEnv:
 def run_episodes(
     model: BaseAlgorithm, config: Experiment, seeds: list[int], video_dir: Path | None = None
 ) -> list[int]:
-    """Scores (episode lengths) of greedy episodes (argmax Q / most probable action), one per seed."""
+    """Scores (episode lengths) of greedy episodes (argmax Q / most probable action), one per seed.
+
+    ``test.batch`` episodes are played at once: each in its own environment exactly as alone (reset
+    with its seed, its own frame stack), their observations stacked into one ``predict`` a step, and a
+    finished episode's place taken by the next seed. The environments' frames are the same as one at
+    a time; the actions may differ only where batching changes the network's floating-point rounding.
+    The video, if asked for, films the first seed's episode.
+    """
+    if config.test_batch == 1:
+        return _one_at_a_time(model, config, seeds, video_dir)
+    pending = list(enumerate(seeds))[::-1]
+    active: list[_Episode] = []
+    scores: dict[int, int] = {}
+    while pending or active:
+        while pending and len(active) < config.test_batch:
+            index, seed = pending.pop()
+            active.append(_Episode(index, _episode_env(config, video_dir if index == 0 else None), seed))
+        actions, _ = model.predict(np.concatenate([episode.obs for episode in active]), deterministic=True)
+        for episode, action in zip(active, actions, strict=True):
+            if episode.step(action):
+                scores[episode.index] = episode.steps
+        active = [episode for episode in active if episode.index not in scores]
+    return [scores[index] for index in range(len(seeds))]
+
+
+class _Episode:
+    """One greedy episode in its own one-env VecEnv, as :func:`_one_at_a_time` plays it."""
+
+    def __init__(self, index: int, env: VecEnv, seed: int) -> None:
+        self.index, self.env, self.steps = index, env, 0
+        env.seed(seed)
+        obs = env.reset()
+        assert isinstance(obs, np.ndarray)  # CartPole's spaces are Boxes, never dicts or tuples
+        self.obs = obs
+
+    def step(self, action: np.ndarray) -> bool:
+        """Play ``action``; True (and the env closed) when the episode ended."""
+        obs, _, dones, _ = self.env.step(np.asarray(action)[None])
+        self.steps += 1
+        if bool(dones[0]):
+            self.env.close()
+            return True
+        assert isinstance(obs, np.ndarray)
+        self.obs = obs
+        return False
+
+
+def _one_at_a_time(
+    model: BaseAlgorithm, config: Experiment, seeds: list[int], video_dir: Path | None
+) -> list[int]:
     env = _episode_env(config, video_dir)
     scores = []
     for seed in seeds:

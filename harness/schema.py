@@ -130,6 +130,7 @@ SECTION_RULES: dict[str, dict[str, Rule]] = {
     },
     "test": {
         "episodes": (_positive_int, "a positive integer"),
+        "batch": (_positive_int, "a positive integer (greedy episodes played at once, one forward a step)"),
     },
 }
 

@@ -181,15 +181,33 @@ def test_pixel_config_is_validated():
         load_experiment("cnn-dqn", ["env.downsample=0"])
     with pytest.raises(HarnessError, match="policy.extractor must be"):
         load_experiment("cnn-dqn", ["policy.extractor=resnet"])
+    with pytest.raises(HarnessError, match="test.batch must be a positive integer"):
+        load_experiment("cnn-dqn", ["test.batch=0"])
 
 
 def test_cnn_dqn_trains_and_writes_the_full_run_folder(tmp_path):
-    """A few hundred env steps of the faithful cnn-dqn with a handful of gradient steps, then the test."""
-    overrides = ["budget.episodes=11", "algo.learning_starts=220", "test.episodes=3"]  # seed 0: 229 steps
-    run_dir = train(load_experiment("cnn-dqn", overrides), 0, tmp_path / "run", progress_bar=False)
-    from harness.evaluate import evaluate
+    """A few hundred env steps of the faithful cnn-dqn with a handful of gradient steps, then the test.
 
+    test.batch plays the test episodes side by side (one forward a step over their frames, each env
+    reset with its own seed, a finished episode's place taken by the next): the scores are those of
+    the one-at-a-time test, in seed order, and the first seed's episode is filmed."""
+    import dataclasses
+
+    from harness.episodes import held_out_seeds, run_episodes
+    from harness.evaluate import evaluate
+    from harness.safe_load import load_model
+
+    overrides = ["budget.episodes=11", "algo.learning_starts=220", "test.episodes=3", "test.batch=2"]
+    config = load_experiment("cnn-dqn", overrides)  # seed 0: 229 steps
+    run_dir = train(config, 0, tmp_path / "run", progress_bar=False)
     result = evaluate(run_dir, video=True)
+    alone = run_episodes(
+        load_model(config, run_dir / "model.zip"),
+        dataclasses.replace(config, test_batch=1),
+        held_out_seeds(3),
+    )
+    assert result["scores"] == alone and len(set(alone)) > 1, alone
+    assert "batch: 2" in (run_dir / "config.yaml").read_text()  # the value that took effect
     assert read_status(run_dir) == "done"
     names = {p.name for p in run_dir.iterdir()}
     assert {"config.yaml", "episodes.csv", "model.zip", "test.json", "status", "videos"} <= names

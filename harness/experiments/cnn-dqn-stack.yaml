@@ -47,3 +47,4 @@ budget:
   timesteps: 100000
 test:
   episodes: 100
+  batch: 25                   # 25 test episodes side by side: one forward a step reads the weights once

@@ -41,3 +41,4 @@ budget:
   stop_score: 500
 test:
   episodes: 100
+  batch: 25                   # 25 test episodes side by side: one forward a step reads the weights once

@@ -34,3 +34,4 @@ budget:
   timesteps: 500000
 test:
   episodes: 100
+  batch: 25                   # 25 test episodes side by side: one forward a step reads the weights once
