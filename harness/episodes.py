@@ -49,11 +49,10 @@ def run_episodes(
     ``test.batch`` episodes are played at once: each in its own environment exactly as alone (reset
     with its seed, its own frame stack), their observations stacked into one ``predict`` a step, and a
     finished episode's place taken by the next seed. The environments' frames are the same as one at
-    a time; the actions may differ only where batching changes the network's floating-point rounding.
-    The video, if asked for, films the first seed's episode.
+    a time; the actions may differ only where batching changes the network's floating-point rounding
+    (with the default batch of 1, one episode at a time, nothing differs). The video, if asked for,
+    films the first seed's episode.
     """
-    if config.test_batch == 1:
-        return _one_at_a_time(model, config, seeds, video_dir)
     pending = list(enumerate(seeds))[::-1]
     active: list[_Episode] = []
     scores: dict[int, int] = {}
@@ -70,7 +69,7 @@ def run_episodes(
 
 
 class _Episode:
-    """One greedy episode in its own one-env VecEnv, as :func:`_one_at_a_time` plays it."""
+    """One greedy episode in its own one-env VecEnv, reset with its seed."""
 
     def __init__(self, index: int, env: VecEnv, seed: int) -> None:
         self.index, self.env, self.steps = index, env, 0
@@ -89,22 +88,3 @@ class _Episode:
         assert isinstance(obs, np.ndarray)
         self.obs = obs
         return False
-
-
-def _one_at_a_time(
-    model: BaseAlgorithm, config: Experiment, seeds: list[int], video_dir: Path | None
-) -> list[int]:
-    env = _episode_env(config, video_dir)
-    scores = []
-    for seed in seeds:
-        env.seed(seed)
-        obs = env.reset()
-        steps, done = 0, False
-        while not done:
-            assert isinstance(obs, np.ndarray)  # CartPole's spaces are Boxes, never dicts or tuples
-            action, _ = model.predict(obs, deterministic=True)
-            obs, _, dones, _ = env.step(action)
-            steps, done = steps + 1, bool(dones[0])
-        scores.append(steps)
-    env.close()
-    return scores

@@ -11,6 +11,7 @@ import multiprocessing as mp
 import os
 import queue
 import signal
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -18,6 +19,13 @@ from dataclasses import dataclass
 from typing import Any
 
 from harness.errors import HarnessError
+
+
+def can_fork() -> bool:
+    """Whether ``fork`` is a start method to use here: Linux only (macOS's system frameworks are not
+    fork-safe, Windows has no fork). The caller must have run no parallel torch op: the workers each
+    set their torch thread count, as DataLoader's forked workers do."""
+    return sys.platform == "linux" and "fork" in mp.get_all_start_methods()
 
 
 def threads_per_worker(workers: int) -> int:
@@ -74,13 +82,21 @@ def run_tasks(
     workers: int,
     on_event: Callable[[Event], None],
     tick: Callable[[], None] | None = None,
+    start: str = "spawn",
 ) -> None:
     """Run ``tasks`` in order on ``workers`` spawned processes, each with :func:`threads_per_worker`
     torch threads; ``on_event`` sees every event, ``tick`` runs about once a second.
 
     On Ctrl-C every worker gets SIGINT and is joined, then KeyboardInterrupt propagates.
+
+    :param start: the multiprocessing start method. ``spawn`` (the default) is safe everywhere;
+        ``fork`` (Linux) skips each worker's own imports (torch, SB3: about 3 s), for a parent that
+        has run no parallel torch op and holds no database connection (see :func:`can_fork`).
     """
-    context = mp.get_context("spawn")
+    context: Any = mp.get_context(start)  # spawn's and fork's contexts have the same API
+    if start == "fork":  # a forked child would print the parent's unflushed output a second time
+        sys.stdout.flush()
+        sys.stderr.flush()
     task_queue, events = context.Queue(), context.Queue()
     for task in tasks:
         task_queue.put(task)

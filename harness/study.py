@@ -28,6 +28,10 @@ late. A trial trains ``trial.seeds`` seeds (TRIAL_SEED_BASE + 0, 1, ...: disjoin
 Pruning acts on every seed: at evaluation j of seed i the trial reports the aggregate of the
 finished seeds' values and seed i's running mean, at step i * n_evals + j, so the median rule
 compares trials at the same point of the same schedule.
+
+``trial.test`` (optional) is merged into the experiment's ``test`` section, e.g. ``{batch: 10}``:
+the periodic evaluations then play their episodes side by side (harness.episodes), a speed
+setting that the tuned row and its best.yaml carry on.
 """
 
 from __future__ import annotations
@@ -65,6 +69,7 @@ class StudyDef:
     seeds: int = 1
     aggregate: str = "worst"
     zoo: str | None = None  # the zoo row the tuned row is compared with (its baselines, the report)
+    test: dict[str, Any] | None = None  # trial.test: merged into the experiment's test section
 
     @property
     def n_evals(self) -> int:
@@ -117,7 +122,7 @@ def load_study(method: str) -> StudyDef:
     for key in ("eval_every", "eval_episodes"):
         if not isinstance(trial.get(key), int) or trial[key] <= 0:
             raise HarnessError(f"{source}: trial.{key} must be a positive integer, got {trial.get(key)!r}")
-    unknown = set(trial) - {"budget", "eval_every", "eval_episodes", "seeds", "aggregate"}
+    unknown = set(trial) - {"budget", "eval_every", "eval_episodes", "seeds", "aggregate", "test"}
     if unknown:
         raise HarnessError(f"{source}: unknown key trial.{sorted(unknown)[0]}")
     seeds, how = trial.get("seeds", 1), trial.get("aggregate", "worst")
@@ -125,6 +130,8 @@ def load_study(method: str) -> StudyDef:
         raise HarnessError(f"{source}: trial.seeds must be a positive integer, got {seeds!r}")
     if how not in AGGREGATES:
         raise HarnessError(f"{source}: trial.aggregate must be one of {', '.join(AGGREGATES)}, got {how!r}")
+    if not isinstance(trial.get("test", {}), dict):
+        raise HarnessError(f"{source}: trial.test must be a mapping of test keys, e.g. {{batch: 10}}")
     if not isinstance(data["space"], dict) or not data["space"]:
         raise HarnessError(f"{source}: space must be a non-empty mapping of parameters")
     for name, spec in data["space"].items():
@@ -141,14 +148,15 @@ def load_study(method: str) -> StudyDef:
         seeds,
         how,
         data.get("zoo"),
+        trial.get("test"),
     )
     if study.zoo is not None:
         load_raw(study.zoo)  # an unknown experiment name fails here, naming it
-    build_config(study, {name: _first_choice(spec) for name, spec in study.space.items()})  # keys must exist
+    build_config(study, {name: first_choice(spec) for name, spec in study.space.items()})  # keys must exist
     return study
 
 
-def _first_choice(spec: dict[str, Any]) -> Any:
+def first_choice(spec: dict[str, Any]) -> Any:
     if spec["type"] != "categorical":
         return spec["low"]
     choices = spec["choices"]
@@ -218,6 +226,8 @@ def trial_raw(study: StudyDef, params: dict[str, Any]) -> dict[str, Any]:
     """The base experiment's YAML mapping with the trial budget and the sampled params applied."""
     raw, _ = load_raw(study.base)
     raw["budget"] = {**study.budget, "episodes": None}
+    if study.test:
+        raw["test"] = {**(raw.get("test") or {}), **study.test}
     for path, value in overrides_for(study, params).items():
         set_key(raw, path, value, f"{study.source}: space.{path}")
     return raw

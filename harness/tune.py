@@ -24,11 +24,11 @@ import optuna
 from optuna.trial import TrialState
 from tqdm.auto import tqdm
 
-from harness.config import load_raw
+from harness.config import load_experiment, load_raw
 from harness.errors import ArgumentParser, HarnessError, run_cli
-from harness.pool import Event, Task, run_tasks, threads_per_worker
+from harness.pool import Event, Task, can_fork, run_tasks, threads_per_worker
 from harness.rundir import RUNS_DIR
-from harness.storage import open_storage, redact, settle_running
+from harness.storage import is_journal, open_storage, redact, settle_running
 from harness.study import StudyDef, load_study, run_trial, space_params, trial_seeds
 from harness.study_outputs import FINISHED, write_outputs
 
@@ -176,7 +176,10 @@ def _workers(settings: TuneSettings, study: optuna.Study) -> list[str]:
             failures += tune_on_ray(settings, settings.ray, tick)
         else:
             tasks = [Task(f"worker-{index}", worker, (settings, index)) for index in range(settings.jobs)]
-            run_tasks(tasks, settings.jobs, on_event, tick)
+            # Forked workers share this process's imports (about 3 s each otherwise); a database
+            # storage's open connections must not be shared, so RDB studies spawn.
+            start = "fork" if is_journal(settings.storage) and can_fork() else "spawn"
+            run_tasks(tasks, settings.jobs, on_event, tick, start)
         tick()
     finally:
         bar.close()
@@ -233,17 +236,19 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
 
 
 def enqueued_params(study_def: StudyDef, experiment: str) -> dict[str, Any]:
-    """The study params of ``experiment``: its ``provenance.params`` (a tuned row or a best.yaml), else
-    its own values (a zoo or paper row), e.g. to start a study from the configuration it must beat."""
+    """The study params of ``experiment``: every value that takes effect in it (defaults included, as
+    its run's config.yaml shows them), its ``provenance.params`` (a tuned row or a best.yaml) over
+    those, e.g. to start a study from the configuration it must beat or from an earlier study's pick."""
     raw, path = load_raw(experiment)
-    overrides = (raw.get("provenance") or {}).get("params")
-    if not isinstance(overrides, dict):
-        overrides = {
-            f"{section}.{key}": value
-            for section, values in raw.items()
-            if isinstance(values, dict)
-            for key, value in values.items()
-        }
+    overrides = {
+        f"{section}.{key}": value
+        for section, values in load_experiment(experiment).to_dict().items()
+        if isinstance(values, dict)
+        for key, value in values.items()
+    }
+    params = (raw.get("provenance") or {}).get("params")
+    if isinstance(params, dict):
+        overrides.update(params)
     return space_params(study_def, overrides, f"--enqueue {experiment} ({path})")
 
 

@@ -4,10 +4,11 @@ A trial's value comes from a few training seeds and short evaluations, so the be
 luck. Here the N best complete trials are each retrained on ``VALIDATION_SEEDS`` (disjoint from the
 trial seeds and from the seeds ``make reproduce`` trains) with the trial's budget, and tested on the
 100 held-out test episodes, as a reproduce run is. The configuration kept is the one whose worst
-validation seed is best (ties: the higher mean): the bar a tuned row must pass is every seed solving
-CartPole. Run folders go to runs/studies/NAME/validation/trial-K/seed-S and are resumed like
-``make reproduce``'s (a finished run is kept, a killed one restarted). Outputs beside the study's:
-validation.csv, validation.md and best.yaml, whose provenance carries the per-seed test means.
+validation seed is best (ties: the higher mean, then the shorter median training wall time): the bar a
+tuned row must pass is every seed solving CartPole, and then its wall time against the zoo row's. Run
+folders go to runs/studies/NAME/validation/trial-K/seed-S and are resumed like ``make reproduce``'s
+(a finished run is kept, a killed one restarted). Outputs beside the study's: validation.csv,
+validation.md and best.yaml, whose provenance carries the per-seed test means and the median wall.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from optuna.trial import FrozenTrial, TrialState
 
 from harness.episodes import VALIDATION_SEED_BASE
 from harness.progress import Budget
-from harness.rundata import read_test
+from harness.rundata import read_test, training_seconds
 from harness.rundir import is_finished, write_atomic
 from harness.stats import SOLVED
 from harness.study import StudyDef, trial_raw
@@ -33,11 +34,18 @@ VALIDATION_SEEDS = tuple(VALIDATION_SEED_BASE + index for index in range(5))
 
 @dataclass(frozen=True)
 class Candidate:
-    """One validated trial: its study value and its test mean on each validation seed."""
+    """One validated trial: its study value, its test mean and training wall seconds on each validation
+    seed (evaluations during training included, as the reproduce report counts them)."""
 
     trial: int
     value: float
     scores: tuple[float, ...]
+    walls: tuple[float, ...] = ()
+
+    @property
+    def wall(self) -> float:
+        """Median training wall seconds over the validation seeds (inf when unknown)."""
+        return statistics.median(self.walls) if self.walls else float("inf")
 
     @property
     def worst(self) -> float:
@@ -69,8 +77,10 @@ def top_trials(study: optuna.Study, count: int) -> list[FrozenTrial]:
 
 
 def choose(candidates: list[Candidate]) -> Candidate:
-    """The robust choice: the best worst seed, then the best mean, then the best study value."""
-    return max(candidates, key=lambda c: (c.worst, c.mean, c.value))
+    """The robust choice: the best worst seed, then the best mean, then the shortest median wall time
+    (many configurations tie at 500 on every seed; the faster one is the better tuned row), then the
+    best study value."""
+    return max(candidates, key=lambda c: (c.worst, c.mean, -c.wall, c.value))
 
 
 def validate(
@@ -108,6 +118,10 @@ def validate(
                 float(read_test(run_folder(folder, trial.number, seed) / "test.json")["mean"])
                 for seed in VALIDATION_SEEDS
             ),
+            tuple(
+                training_seconds(run_folder(folder, trial.number, seed)) or float("inf")
+                for seed in VALIDATION_SEEDS
+            ),
         )
         for trial in trials
     ]
@@ -120,27 +134,29 @@ def write_validation(
 ) -> None:
     """validation.csv, validation.md and best.yaml (the chosen trial, its validation scores kept)."""
     seeds = [f"seed_{seed}" for seed in VALIDATION_SEEDS]
-    lines = [",".join(["trial", "value", *seeds, "mean", "worst", "solved"])]
+    lines = [",".join(["trial", "value", *seeds, "mean", "worst", "solved", "median_wall_s"])]
     table = [
         f"| trial | study value | test mean per validation seed ({', '.join(map(str, VALIDATION_SEEDS))}) "
-        f"| mean | worst | seeds >= {SOLVED:g} |",
-        "| --- | --- | --- | --- | --- | --- |",
+        f"| mean | worst | seeds >= {SOLVED:g} | median training s |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     best = choose(candidates)
     for c in candidates:
         lines.append(
             ",".join(map(str, [c.trial, round(c.value, 3), *c.scores, round(c.mean, 3), c.worst, c.solved]))
+            + f",{c.wall:.2f}"
         )
         mark = " (chosen)" if c is best else ""
         table.append(
             f"| {c.trial}{mark} | {c.value:.1f} | {' '.join(f'{s:.1f}' for s in c.scores)} | {c.mean:.1f} "
-            f"| {c.worst:.1f} | {c.solved}/{len(c.scores)} |"
+            f"| {c.worst:.1f} | {c.solved}/{len(c.scores)} | {c.wall:.1f} |"
         )
     write_atomic(study_dir / "validation.csv", "\n".join(lines) + "\n")
     header = (
         f"# Validation of study {study.study_name}\n\nThe top complete trials (and any enqueued one), "
         f"{len(candidates)} in all, each retrained on {len(VALIDATION_SEEDS)} fresh seeds with the trial "
-        "budget and tested on 100 held-out episodes; chosen by the worst seed, then the mean.\n\n"
+        "budget and tested on 100 held-out episodes; chosen by the worst seed, then the mean, then the "
+        "median training wall time (evaluations during training included).\n\n"
     )
     write_atomic(study_dir / "validation.md", header + "\n".join(table) + "\n")
     trial = study.trials[best.trial]
@@ -150,5 +166,6 @@ def write_validation(
         "worst": best.worst,
         "mean": round(best.mean, 3),
         "candidates": len(candidates),
+        "median_training_s": round(best.wall, 2),
     }
     write_atomic(study_dir / "best.yaml", dump_yaml(tuned_experiment(study, study_def, trial, validation)))

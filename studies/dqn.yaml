@@ -14,6 +14,7 @@ trial:
     eval_stop: {every: 1000, episodes: 10, score: 500, consecutive: 3, keep_best: true}
   eval_every: 2000            # 10 evaluations per trial: the median pruner has steps to act on
   eval_episodes: 5
+  test: {batch: 10}           # the evaluations' episodes side by side, one predict a step
   # 3 training seeds a trial (100000-100002), scored by the worst: one lucky seed no longer carries a
   # configuration (the 1-seed studies of 2026-12-12 picked rows that solved 1-2 of 5 new seeds).
   seeds: 3

@@ -19,7 +19,7 @@ from optuna.trial import TrialState
 
 from harness.config import load_experiment
 from harness.errors import HarnessError
-from harness.study import STUDIES_DIR, load_study, objective_value, run_trial
+from harness.study import STUDIES_DIR, build_config, first_choice, load_study, objective_value, run_trial
 from harness.study_outputs import FINISHED
 from harness.tune import TuneSettings, run_study
 from harness.yamlio import read_mapping
@@ -59,11 +59,12 @@ def test_every_study_file_parses_and_ddqn_starts_from_the_paper():
     assert ddqn["algo.tau"]["choices"] == [0.9, 0.99, 1.0]
     assert set(ddqn["optimizer"]["choices"]) == {"rmsprop", "adam", "adam_amsgrad"}
     assert ddqn["optimizer"]["choices"]["adam_amsgrad"]["policy.optimizer_kwargs"]["amsgrad"] is True
-    ppo = load_study("ppo").space
+    ppo_study = load_study("ppo")
+    ppo = ppo_study.space
     assert {
         "algo.learning_rate",
         "algo.vf_learning_rate",
-        "algo.n_steps",
+        "rollout",
         "algo.gamma",
         "algo.gae_lambda",
         "algo.clip_range",
@@ -71,6 +72,12 @@ def test_every_study_file_parses_and_ddqn_starts_from_the_paper():
         "algo.vf_n_epochs",
         "algo.target_kl",
     } <= set(ppo)
+    # the paper's rollout (one env, 400 steps) stays a choice; trial.test reaches every trial's config
+    assert ppo["rollout"]["choices"]["1x400"] == {"env.n_envs": 1, "algo.n_steps": 400}
+    params = {name: first_choice(spec) for name, spec in ppo.items()} | {"rollout": "8x50"}
+    trial_config = build_config(ppo_study, params)
+    assert (trial_config.env.n_envs, trial_config.algo["n_steps"], trial_config.test_batch) == (8, 50, 10)
+    assert load_experiment("ppo").test_batch == 1  # the base row itself is left as it is
 
 
 @pytest.mark.parametrize(
@@ -267,6 +274,8 @@ def test_two_local_jobs_share_the_journal_file(tmp_path):
     )
     assert 4 <= len(finished) <= 5
     assert len({t.user_attrs["worker"] for t in finished}) == 2
+    # the workers are forked (journal storage, no torch op in the parent): the parent's line once
+    assert result.stdout.count("study tiny-study:") == 1, result.stdout
 
 
 def evaluations(*means: float) -> list[dict[str, float]]:

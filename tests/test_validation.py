@@ -45,6 +45,18 @@ def test_validation_picks_the_robust_configuration_over_the_lucky_one():
     assert robust.worst == 478.0 and robust.solved == 5 and lucky.solved == 4
 
 
+def test_among_configurations_that_tie_at_500_the_faster_one_is_chosen():
+    perfect = (500.0,) * 5
+    slow = Candidate(trial=2, value=480.0, scores=perfect, walls=(30.0, 31.0, 29.0, 80.0, 30.5))
+    fast = Candidate(trial=5, value=400.0, scores=perfect, walls=(12.0, 40.0, 11.0, 13.0, 12.5))
+    unknown = Candidate(trial=6, value=499.0, scores=perfect)  # no wall times: never preferred
+    assert fast.wall == 12.5 and slow.wall == 30.5 and unknown.wall == float("inf")
+    assert choose([slow, unknown, fast]) is fast
+    # the wall time only breaks ties: a faster configuration with a worse seed loses
+    shaky = Candidate(trial=8, value=500.0, scores=(500.0, 500.0, 500.0, 500.0, 470.0), walls=(1.0,) * 5)
+    assert choose([shaky, slow]) is slow
+
+
 def test_trial_validation_reproduce_and_test_seeds_are_disjoint():
     trial, validation = set(trial_seeds(10)), set(VALIDATION_SEEDS)
     reproduce = set(range(100))  # make reproduce trains seeds 0 .. --seeds - 1

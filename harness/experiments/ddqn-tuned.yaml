@@ -47,6 +47,7 @@ budget:
   episodes: null
 test:
   episodes: 100
+  batch: 10  # evaluations and test: 10 episodes side by side (same scores, a fraction of the time)
 baselines:
 - ddqn-v2
 - dqn-zoo
