@@ -1,9 +1,11 @@
-# Validated pick of the 3-seed Optuna study in studies/ppo.yaml (41 trials; python -m harness.tune ppo
-# --study-name ppo-3seed --storage docs/studies/ppo-3seed/journal.log --trials 40 --jobs 2 --enqueue ppo-tuned
-# --validate), copied from its best.yaml: the top 5 trials on 5 validation seeds, chosen by the worst seed
-# (docs/studies/ppo-3seed/validation.md). It stops after three evaluations in a row of 10 greedy
-# episodes at 500 and otherwise keeps its best-evaluated parameters.
-description: 'ppo tuned: study ppo-3seed, trial 0'
+# Validated pick of the 3-seed Optuna study ppo-vec-3seed in studies/ppo.yaml, whose rollout spans
+# vectorised envs (61 trials; python -m harness.tune ppo --study-name ppo-vec-3seed --storage
+# docs/studies/ppo-vec-3seed/journal.log --trials 60 --jobs 2 --enqueue ppo-tuned --validate 5), copied
+# from its best.yaml: the top 5 trials on 5 validation seeds, all five 500.0 on every seed, chosen by
+# the worst seed, the mean, then the median training wall time (docs/studies/ppo-vec-3seed/validation.md).
+# 4 envs x 100 steps a rollout. It stops after three evaluations in a row of 10 greedy episodes at 500
+# (played side by side: test.batch 10) and otherwise keeps its best-evaluated parameters.
+description: 'ppo tuned: study ppo-vec-3seed, trial 48'
 method: ppo
 paper_score: null
 group: tuned
@@ -11,6 +13,7 @@ estimate_s: 40
 env:
   id: CartPole-v1
   terminal_reward: 0
+  n_envs: 4
 policy:
   net_arch:
     pi:
@@ -25,16 +28,16 @@ policy:
   optimizer_kwargs:
     eps: 1.0e-07
 algo:
-  learning_rate: 0.0004130399570052625
-  vf_learning_rate: 0.0015755991874283903
-  n_steps: 400
-  gamma: 0.9591267503575058
-  gae_lambda: 0.8656565381381791
+  learning_rate: 0.0011002976435681587
+  vf_learning_rate: 0.00064254611613447
+  n_steps: 100
+  gamma: 0.9589594764966467
+  gae_lambda: 0.9311391751660955
   normalize_advantage: true
-  clip_range: 0.179353494846134
-  n_epochs: 30
-  target_kl: 0.024220856951494747
-  vf_n_epochs: 23
+  clip_range: 0.10988348924581386
+  n_epochs: 32
+  target_kl: 0.016539787123999786
+  vf_n_epochs: 79
   ent_coef: 0.0
 budget:
   timesteps: 40000
@@ -47,33 +50,35 @@ budget:
   episodes: null
 test:
   episodes: 100
+  batch: 10
 baselines:
 - ppo
 - ppo-zoo
 provenance:
-  study: ppo-3seed
-  trial: 0
-  value: 435.74
+  study: ppo-vec-3seed
+  trial: 48
+  value: 431.14
   date: '2026-12-14'
   study_file: ppo.yaml
   params:
-    algo.learning_rate: 0.0004130399570052625
-    algo.vf_learning_rate: 0.0015755991874283903
-    algo.n_steps: 400
-    algo.gamma: 0.9591267503575058
-    algo.gae_lambda: 0.8656565381381791
-    algo.clip_range: 0.179353494846134
-    algo.n_epochs: 30
-    algo.vf_n_epochs: 23
-    algo.target_kl: 0.024220856951494747
+    algo.learning_rate: 0.0011002976435681587
+    algo.vf_learning_rate: 0.00064254611613447
+    env.n_envs: 4
+    algo.n_steps: 100
+    algo.gamma: 0.9589594764966467
+    algo.gae_lambda: 0.9311391751660955
+    algo.clip_range: 0.10988348924581386
+    algo.n_epochs: 32
+    algo.vf_n_epochs: 79
+    algo.target_kl: 0.016539787123999786
   trial_seeds:
   - 100000
   - 100001
   - 100002
   trial_seed_values:
-  - 435.74
-  - 449.66
-  - 457.68
+  - 467.84
+  - 473.8
+  - 431.14
   validation:
     seeds:
     - 200000
@@ -90,3 +95,4 @@ provenance:
     worst: 500.0
     mean: 500.0
     candidates: 5
+    median_training_s: 7.55
