@@ -1,13 +1,20 @@
 """Tuning throughput: trials/hour with --jobs 1 against --jobs 2, and trial cost with pruning against without.
 
 Each measurement is a fresh study of bench/bench-study.yaml (ddqn's space on a 6,000-step budget)
-run through ``python -m harness.tune`` in a temporary folder, all in this one run, same sampler seed.
+run through ``python -m harness.tune`` in a temporary folder, all in this one run. Both sides train
+the same trials: the study is created with the same random configurations enqueued (Optuna's
+``enqueue_trial``, drawn once from the space), so the ratio measures the workers, not which
+configurations each side's sampler happened to draw (TPE draws differ between one worker and two,
+and trial cost varies with the network). The sides alternate over ``--rounds`` (jobs 1 first in
+even rounds, jobs 2 first in odd ones), and each side's walls and trials are summed over the rounds.
 Goals: jobs-2 / jobs-1 trials per hour >= 1.7; unpruned / pruned mean trial cost >= 2. Each study
 process pays its start-up (imports, storage) once, so short pruned trials dilute the jobs-2 gain.
 The machine's own ceiling comes first: the same short training run alone, then two copies at once
 (separate processes, one torch thread each, alternating over rounds); 2 x alone / pair is the most
-any two workers can gain here, whatever the harness does.
-Run: .venv/bin/python bench/bench_tune.py --trials 12
+any two workers can gain here, whatever the harness does. ``--jobs 1`` gives its one worker both
+cores' torch threads, so its run alone with two threads is measured too: two workers can gain at
+most 2 x (one thread alone) / pair over it, divided by what the second thread buys.
+Run: .venv/bin/python bench/bench_tune.py --trials 12 --rounds 2
 """
 
 from __future__ import annotations
@@ -33,9 +40,24 @@ def _env() -> dict[str, str]:
     return {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(Path(__file__).parent.parent)}
 
 
-def run_study(trials: int, jobs: int, pruner: str) -> tuple[float, int, int]:
-    """Wall seconds, finished trials and pruned trials of one fresh study."""
+def bench_params(count: int) -> list[dict[str, object]]:
+    """``count`` configurations of the bench study's space, drawn at random once (seed 0)."""
+    from harness.study import load_study, suggest
+
+    space = load_study(str(STUDY)).space
+    drawer = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    return [suggest(drawer.ask(), space) for _ in range(count)]
+
+
+def run_study(trials: int, jobs: int, pruner: str, params: list[dict[str, object]]) -> tuple[float, int, int]:
+    """Wall seconds, finished trials and pruned trials of one fresh study that starts from ``params``."""
     with tempfile.TemporaryDirectory() as tmp:
+        journal = Path(tmp) / "runs" / "studies" / STUDY.stem / "journal.log"
+        journal.parent.mkdir(parents=True)
+        storage = JournalStorage(JournalFileBackend(str(journal)))
+        queued = optuna.create_study(study_name=STUDY.stem, storage=storage, direction="maximize")
+        for values in params:
+            queued.enqueue_trial(values)
         start = time.perf_counter()
         subprocess.run(
             [
@@ -57,7 +79,6 @@ def run_study(trials: int, jobs: int, pruner: str) -> tuple[float, int, int]:
             capture_output=True,
         )
         wall = time.perf_counter() - start
-        journal = Path(tmp) / "runs" / "studies" / STUDY.stem / "journal.log"
         study = optuna.load_study(
             study_name=STUDY.stem, storage=JournalStorage(JournalFileBackend(str(journal)))
         )
@@ -69,29 +90,35 @@ def run_study(trials: int, jobs: int, pruner: str) -> tuple[float, int, int]:
 SCALING_RUN = ["ddqn-initial", "--set", "budget.episodes=null", "--set", "budget.timesteps=4000"]
 
 
-def _training_process(run_dir: Path) -> subprocess.Popen[bytes]:
+def _training_process(run_dir: Path, threads: int = 1) -> subprocess.Popen[bytes]:
     command = [sys.executable, "-m", "harness.train", *SCALING_RUN, "--no-test", "--no-progress"]
-    command += ["--threads", "1", "--run-dir", str(run_dir)]
+    command += ["--threads", str(threads), "--run-dir", str(run_dir)]
     return subprocess.Popen(command, env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
-def machine_scaling(rounds: int = 2) -> float:
-    """2 x (wall of one run alone) / (wall of two identical runs at once), median over rounds."""
-    ratios = []
+def _timed(processes: list[subprocess.Popen[bytes]]) -> float:
+    start = time.perf_counter()
+    if any(process.wait() != 0 for process in processes):
+        raise RuntimeError("the scaling run failed")
+    return time.perf_counter() - start
+
+
+def machine_scaling(rounds: int = 2) -> tuple[float, float]:
+    """(2 x one-thread alone / pair, one-thread alone / two-thread alone), medians over rounds."""
+    ratios, threads = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for index in range(rounds):
-            start = time.perf_counter()
-            if _training_process(Path(tmp) / f"alone-{index}").wait() != 0:
-                raise RuntimeError("the scaling run failed")
-            alone = time.perf_counter() - start
-            start = time.perf_counter()
-            pair = [_training_process(Path(tmp) / f"pair-{index}-{k}") for k in range(2)]
-            if any(process.wait() != 0 for process in pair):
-                raise RuntimeError("the scaling run failed")
-            together = time.perf_counter() - start
-            ratios.append(2 * alone / together)
-            print(f"scaling round {index}: alone {alone:.1f} s, two at once {together:.1f} s", flush=True)
-    return statistics.median(ratios)
+            alone = _timed([_training_process(Path(tmp) / f"alone-{index}")])
+            both = _timed([_training_process(Path(tmp) / f"two-threads-{index}", threads=2)])
+            pair = _timed([_training_process(Path(tmp) / f"pair-{index}-{k}") for k in range(2)])
+            ratios.append(2 * alone / pair)
+            threads.append(alone / both)
+            print(
+                f"scaling round {index}: one thread alone {alone:.1f} s, two threads alone {both:.1f} s, "
+                f"two one-thread runs at once {pair:.1f} s",
+                flush=True,
+            )
+    return statistics.median(ratios), statistics.median(threads)
 
 
 def main() -> None:
@@ -99,30 +126,36 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--trials", type=int, default=12, help="trials per study (default 12)")
+    parser.add_argument("--rounds", type=int, default=2, help="rounds of the four studies, sides alternating")
     parser.add_argument("--no-scaling", action="store_true", help="skip the machine's two-process ceiling")
     args = parser.parse_args()
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
     if not args.no_scaling:
-        print(f"machine ceiling, two processes / one: {machine_scaling():.2f}x", flush=True)
-    results = {}
-    for label, jobs, pruner in (
-        ("jobs 1, unpruned", 1, "none"),
-        ("jobs 2, unpruned", 2, "none"),
-        ("jobs 1, pruned", 1, "median"),
-        ("jobs 2, pruned", 2, "median"),
-    ):
-        wall, finished, pruned = run_study(args.trials, jobs, pruner)
-        results[label] = (wall, finished, pruned)
+        pair, threads = machine_scaling()
+        print(f"machine ceiling, two processes / one: {pair:.2f}x", flush=True)
         print(
-            f"{label:<17} {finished} trials ({pruned} pruned) in {wall:6.1f} s: "
-            f"{3600 * finished / wall:6.1f} trials/hour, {wall / finished:5.1f} s/trial",
-            flush=True,
+            f"a second torch thread for one run: {threads:.2f}x; ceiling over --jobs 1: {pair / threads:.2f}x"
         )
-    rate = {k: v[1] / v[0] for k, v in results.items()}
-    cost = {k: v[0] / v[1] for k, v in results.items()}
+    params = bench_params(args.trials + 4)  # jobs 2 may start a trial or two past --trials
+    totals: dict[str, list[float]] = {}
+    for round_index in range(args.rounds):
+        for kind, pruner in (("unpruned", "none"), ("pruned", "median")):
+            for jobs in (1, 2) if round_index % 2 == 0 else (2, 1):
+                label = f"jobs {jobs}, {kind}"
+                wall, finished, pruned = run_study(args.trials, jobs, pruner, params)
+                total = totals.setdefault(label, [0.0, 0.0])
+                total[0], total[1] = total[0] + wall, total[1] + finished
+                print(
+                    f"round {round_index} {label:<16} {finished} trials ({pruned} pruned) in {wall:6.1f} s: "
+                    f"{3600 * finished / wall:6.1f} trials/hour, {wall / finished:5.1f} s/trial",
+                    flush=True,
+                )
+    rate = {k: v[1] / v[0] for k, v in totals.items()}
+    cost = {k: v[0] / v[1] for k, v in totals.items()}
     for kind in ("unpruned", "pruned"):
         print(
-            f"trials/hour jobs 2 / jobs 1 ({kind}): {rate[f'jobs 2, {kind}'] / rate[f'jobs 1, {kind}']:.2f} "
-            "(goal >= 1.7)"
+            f"trials/hour jobs 2 / jobs 1 ({kind}, {args.rounds} rounds): "
+            f"{rate[f'jobs 2, {kind}'] / rate[f'jobs 1, {kind}']:.2f} (goal >= 1.7)"
         )
     saving = cost["jobs 1, unpruned"] / cost["jobs 1, pruned"]
     print(f"mean trial cost unpruned / pruned (jobs 1): {saving:.2f} (goal >= 2)")
