@@ -84,7 +84,7 @@ def run_tasks(
     tick: Callable[[], None] | None = None,
     start: str = "spawn",
 ) -> None:
-    """Run ``tasks`` in order on ``workers`` spawned processes, each with :func:`threads_per_worker`
+    """Run ``tasks`` in order on ``workers`` worker processes, each with :func:`threads_per_worker`
     torch threads; ``on_event`` sees every event, ``tick`` runs about once a second.
 
     On Ctrl-C every worker gets SIGINT and is joined, then KeyboardInterrupt propagates.

@@ -103,6 +103,21 @@ def test_malformed_study_fails_naming_the_key(tmp_path, space, message):
         load_study(str(path))
 
 
+@pytest.mark.parametrize(
+    ("test_section", "message"),
+    [("5", "trial.test must be a mapping"), ("{batch: 0}", "batch"), ("{frames: 2}", "frames")],
+)
+def test_a_bad_trial_test_section_fails_naming_it(tmp_path, test_section, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(
+        "method: ddqn\nbase: ddqn-initial\ntrial: {budget: {timesteps: 1000}, eval_every: 100, "
+        f"eval_episodes: 2, test: {test_section}}}\n"
+        "space:\n  algo.gamma: {type: float, low: 0.9, high: 0.99}\n"
+    )
+    with pytest.raises(HarnessError, match=message):
+        load_study(str(path))
+
+
 def test_resume_adds_exactly_the_missing_trials(tmp_path):
     first = tune(TINY, "--trials", "3", cwd=tmp_path)
     assert first.returncode == 0, first.stderr
