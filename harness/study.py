@@ -40,6 +40,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import optuna
 import torch as th
 
@@ -47,7 +48,7 @@ from harness.budget import PeriodicEval
 from harness.config import Experiment, find_yaml, load_raw, set_key, validate
 from harness.episodes import TRIAL_SEED_BASE
 from harness.errors import HarnessError
-from harness.methods import METHODS
+from harness.methods import METHODS, get_method
 from harness.schema import is_number
 from harness.yamlio import read_mapping
 
@@ -269,17 +270,44 @@ def parameters_finite(model: Any) -> bool:
     return all(bool(th.isfinite(p).all()) for p in model.policy.parameters())
 
 
+def value_bound(config: Experiment, gamma: float) -> float:
+    """Ten times the largest discounted return an episode can give: every reward is at most
+    max(1, |env.terminal_reward|) in size, so no true value exceeds that over (1 - gamma)."""
+    reward = max(1.0, abs(config.env.terminal_reward or 0.0))
+    return 10 * reward / (1 - gamma) if gamma < 1 else float("inf")
+
+
+def probe_value(model: Any, config: Experiment) -> float:
+    """The method's value estimate (max Q, or V) of an all-zeros observation (CartPole upright at rest,
+    or a black frame): a diverged network is far off there too."""
+    from harness.callbacks import state_values
+
+    probe = np.zeros((1, *model.observation_space.shape), dtype=model.observation_space.dtype)
+    return float(np.abs(state_values(model, get_method(config.method), probe)).max())
+
+
 class TrialGuard:
-    """PeriodicEval's ``on_result`` in a trial: stop on NaN/inf parameters; report and prune.
+    """PeriodicEval's ``on_result`` in a trial: stop on NaN/inf parameters or diverged value
+    estimates; report and prune.
 
     :param trial: the Optuna trial.
     :param finished: the values of the trial's seeds already trained.
     :param seed_index: which of the trial's seeds this is (its reports start at seed_index * n_evals).
     :param study: the study definition (schedule length and aggregate).
+    :param config: the trial's experiment, for the value bound (:func:`value_bound`); None: no bound.
+        A Q-learner whose estimates grow without limit (finite, so the NaN check passes) still scores
+        about 9 an episode and would otherwise burn its whole budget on every seed.
     """
 
-    def __init__(self, trial: optuna.Trial, finished: list[float], seed_index: int, study: StudyDef) -> None:
-        self.trial, self.finished, self.study = trial, list(finished), study
+    def __init__(
+        self,
+        trial: optuna.Trial,
+        finished: list[float],
+        seed_index: int,
+        study: StudyDef,
+        config: Experiment | None = None,
+    ) -> None:
+        self.trial, self.finished, self.study, self.config = trial, list(finished), study, config
         self.offset = seed_index * study.n_evals
         self.means: list[float] = []
         self.reason: str | None = None
@@ -288,6 +316,14 @@ class TrialGuard:
         if not parameters_finite(model):
             self.reason = f"non-finite network parameters (loss went NaN/inf) by step {result['timesteps']}"
             return False
+        if self.config is not None and hasattr(model, "gamma"):
+            bound, value = value_bound(self.config, float(model.gamma)), probe_value(model, self.config)
+            if value > bound:
+                self.reason = (
+                    f"value estimates diverged (|value| {value:.3g} > {bound:.3g}, ten times the largest "
+                    f"return) by step {result['timesteps']:.0f}"
+                )
+                return False
         self.means.append(result["mean"])
         step = len(self.means)
         if step > self.study.n_evals:
@@ -312,7 +348,7 @@ def run_trial(study: StudyDef, trial: optuna.Trial, trials_dir: Path, seeds: lis
     trial.set_user_attr("seeds", list(seeds))
     values: list[float] = []
     for index, seed in enumerate(seeds):
-        guard = TrialGuard(trial, values, index, study)
+        guard = TrialGuard(trial, values, index, study, config)
         evaluation = PeriodicEval(config, study.eval_every, study.eval_episodes, on_result=guard, final=True)
         run_dir = trials_dir / f"trial-{trial.number}" / f"seed-{seed}"
         train(config, seed, run_dir, force=True, progress_bar=False, callbacks=[evaluation])

@@ -12,14 +12,26 @@ from pathlib import Path
 
 import optuna
 import pytest
+import torch as th
 import yaml
 from optuna.storages import JournalStorage, RetryHeartbeatStaleTrialCallback
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
 
+from harness.build import build_model
 from harness.config import load_experiment
+from harness.envs import make_vec_env
 from harness.errors import HarnessError
-from harness.study import STUDIES_DIR, build_config, first_choice, load_study, objective_value, run_trial
+from harness.study import (
+    STUDIES_DIR,
+    TrialGuard,
+    build_config,
+    first_choice,
+    load_study,
+    objective_value,
+    run_trial,
+    value_bound,
+)
 from harness.study_outputs import FINISHED
 from harness.tune import TuneSettings, run_study
 from harness.yamlio import read_mapping
@@ -174,6 +186,28 @@ def test_nan_trials_are_pruned_with_the_reason_and_the_study_goes_on(tmp_path):
     trials = journal_study(tmp_path, "nan-study").trials
     assert [t.state for t in trials] == [TrialState.PRUNED, TrialState.PRUNED]
     assert all(t.user_attrs["reason"].startswith("non-finite network parameters") for t in trials)
+
+
+def test_a_diverged_q_network_is_pruned_with_the_reason_before_it_burns_its_budget():
+    """Finite but exploding Q-values (the NaN check passes them) stop the trial: the bound is ten
+    times the largest return, max(1, |terminal_reward|) / (1 - gamma)."""
+    study_def = load_study(TINY)
+    config = build_config(study_def, {name: first_choice(spec) for name, spec in study_def.space.items()})
+    assert config.env.terminal_reward == -100 and value_bound(config, 0.95) == pytest.approx(20_000.0)
+    model = build_model(config, make_vec_env(config, seed=0), seed=0)
+    study = optuna.create_study(direction="maximize", pruner=optuna.pruners.NopPruner())
+    healthy = TrialGuard(study.ask(), [], 0, study_def, config)
+    result = {"timesteps": 300.0, "wall_s": 1.0, "mean": 9.0}
+    assert healthy(result, model) and healthy.reason is None
+    last = [module for module in model.policy.q_net.modules() if isinstance(module, th.nn.Linear)][-1]
+    with th.no_grad():
+        last.bias.fill_(1e6)  # |Q| = 1e6 everywhere, beyond the bound of 2e4
+    diverged = TrialGuard(study.ask(), [], 0, study_def, config)
+    assert not diverged(result, model)
+    assert diverged.reason is not None and diverged.reason.startswith(
+        "value estimates diverged (|value| 1e+06"
+    )
+    assert TrialGuard(study.ask(), [], 0, study_def)(result, model)  # no config: no bound
 
 
 def test_two_workers_share_one_postgres_study(tmp_path, postgres_url):
