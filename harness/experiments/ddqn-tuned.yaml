@@ -1,9 +1,12 @@
-# Validated pick of the 3-seed Optuna study in studies/ddqn.yaml (101 trials; python -m harness.tune ddqn
-# --study-name ddqn-3seed --storage docs/studies/ddqn-3seed/journal.log --trials 100 --jobs 2 --validate),
-# copied from its best.yaml: the top 5 trials on 5 validation seeds, chosen by the worst seed
-# (docs/studies/ddqn-3seed/validation.md). It stops after three evaluations in a row of 10 greedy
-# episodes at 500 and otherwise keeps its best-evaluated parameters. No trial solved all 5 seeds.
-description: 'ddqn tuned: study ddqn-3seed, trial 100'
+# Validated pick of the 3-seed Optuna study ddqn-wide in studies/ddqn-wide.yaml, a wider Double-DQN space
+# (37 trials in a 45-min run; python -m harness.tune ddqn-wide --study-name ddqn-wide --storage
+# docs/studies/ddqn-wide/journal.log --trials 100 --timeout 2700 --jobs 2 --enqueue
+# docs/studies/ddqn-wide/zoo-like.yaml --enqueue docs/studies/ddqn-wide/qrdqn-like.yaml --validate 5),
+# copied from its best.yaml: the top 5 trials and the two enqueued ones on 5 validation seeds, chosen by
+# the worst seed (docs/studies/ddqn-wide/validation.md; worst 410.0, against 383.8 for ddqn-3seed's pick).
+# It stops after three evaluations in a row of 10 greedy episodes at 500 and otherwise keeps its
+# best-evaluated parameters. No trial solved all 5 seeds.
+description: 'ddqn tuned: study ddqn-wide, trial 32'
 method: ddqn
 paper_score: null
 group: tuned
@@ -17,26 +20,28 @@ policy:
   - 256
   activation: relu
   init: he_uniform
-  optimizer: adam
+  optimizer: rmsprop
   optimizer_kwargs:
-    eps: 1.0e-07
+    alpha: 0.95
+    eps: 0.01
 algo:
-  target_update_interval: 1000
-  tau: 1.0
-  learning_rate: 0.00010010397985909546
-  gamma: 0.9865018355275716
-  buffer_size: 10000
-  learning_starts: 327
-  batch_size: 64
-  train_freq: 1
-  gradient_steps: 1
+  target_update_interval: 10
+  tau: 0.9
+  learning_rate: 0.00012875197705337362
+  gamma: 0.9970405019908815
+  buffer_size: 50000
+  learning_starts: 360
+  batch_size: 128
+  train_freq: 4
+  gradient_steps: 4
   loss: keras_mse
   max_grad_norm: null
   exploration_initial_eps: 1.0
-  exploration_final_eps: 0.01
-  exploration_decay: 0.997888760736509
+  exploration_final_eps: 0.04
+  exploration_decay: null
+  exploration_fraction: 0.16
 budget:
-  timesteps: 20000
+  timesteps: 25000
   stop_score: null
   eval_stop:
     every: 1000
@@ -47,41 +52,47 @@ budget:
   episodes: null
 test:
   episodes: 100
-  batch: 10  # evaluations and test: 10 episodes side by side (same scores, a fraction of the time)
+  batch: 10
 baselines:
 - ddqn-v2
 - dqn-zoo
 provenance:
-  study: ddqn-3seed
-  trial: 100
-  value: 280.76
+  study: ddqn-wide
+  trial: 32
+  value: 254.34
   date: '2026-12-14'
-  study_file: ddqn.yaml
+  study_file: ddqn-wide.yaml
   params:
-    algo.tau: 1.0
-    policy.optimizer: adam
+    algo.tau: 0.9
+    policy.optimizer: rmsprop
     policy.optimizer_kwargs:
-      eps: 1.0e-07
-    algo.learning_rate: 0.00010010397985909546
-    algo.gamma: 0.9865018355275716
-    algo.batch_size: 64
-    algo.buffer_size: 10000
-    algo.learning_starts: 327
-    algo.exploration_decay: 0.997888760736509
+      alpha: 0.95
+      eps: 0.01
+    algo.learning_rate: 0.00012875197705337362
+    algo.gamma: 0.9970405019908815
+    algo.batch_size: 128
+    algo.buffer_size: 50000
+    algo.learning_starts: 360
+    algo.exploration_decay: null
+    algo.exploration_fraction: 0.16
+    algo.exploration_final_eps: 0.04
     policy.net_arch:
     - 256
     - 256
-    algo.train_freq: 1
-    algo.gradient_steps: 1
-    algo.target_update_interval: 1000
+    algo.train_freq: 4
+    algo.gradient_steps: 4
+    algo.target_update_interval: 10
+    algo.loss: keras_mse
+    algo.max_grad_norm: null
+    env.terminal_reward: -100
   trial_seeds:
   - 100000
   - 100001
   - 100002
   trial_seed_values:
-  - 390.94
-  - 280.76
-  - 292.98
+  - 262.48
+  - 312.36
+  - 254.34
   validation:
     seeds:
     - 200000
@@ -90,11 +101,12 @@ provenance:
     - 200003
     - 200004
     test_means:
-    - 383.77
-    - 436.82
-    - 406.01
-    - 492.57
-    - 444.53
-    worst: 383.77
-    mean: 432.74
-    candidates: 5
+    - 410.0
+    - 418.95
+    - 495.5
+    - 500.0
+    - 446.36
+    worst: 410.0
+    mean: 454.162
+    candidates: 7
+    median_training_s: 55.83
