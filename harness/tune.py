@@ -29,7 +29,7 @@ from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.pool import Event, Task, can_fork, run_tasks, threads_per_worker
 from harness.rundir import RUNS_DIR
 from harness.storage import is_journal, open_storage, redact, settle_running
-from harness.study import StudyDef, load_study, run_trial, space_params, trial_seeds
+from harness.study import STUDIES_DIR, StudyDef, load_study, run_trial, space_params, trial_seeds
 from harness.study_outputs import FINISHED, write_outputs
 
 CAUGHT = (ValueError, RuntimeError, FloatingPointError)  # e.g. NaN logits in a distribution
@@ -254,9 +254,8 @@ def enqueued_params(study_def: StudyDef, experiment: str) -> dict[str, Any]:
 
 def parser() -> ArgumentParser:
     parser = ArgumentParser(prog="python -m harness.tune", description=__doc__)
-    parser.add_argument(
-        "method", help="a study in studies/ (dqn, ddqn, dueling-ddqn, ppo, qrdqn) or a YAML path"
-    )
+    studies = ", ".join(sorted(path.stem for path in STUDIES_DIR.glob("*.yaml")))
+    parser.add_argument("method", help=f"a study in studies/ ({studies}) or a YAML path")
     parser.add_argument(
         "--trials", type=int, default=20, help="finished trials the study should hold (default 20)"
     )
