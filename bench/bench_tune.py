@@ -5,15 +5,19 @@ run through ``python -m harness.tune`` in a temporary folder, all in this one ru
 the same trials: the study is created with the same random configurations enqueued (Optuna's
 ``enqueue_trial``, drawn once from the space), so the ratio measures the workers, not which
 configurations each side's sampler happened to draw (TPE draws differ between one worker and two,
-and trial cost varies with the network). The sides alternate over ``--rounds`` (jobs 1 first in
-even rounds, jobs 2 first in odd ones), and each side's walls and trials are summed over the rounds.
-Goals: jobs-2 / jobs-1 trials per hour >= 1.7; unpruned / pruned mean trial cost >= 2. Each study
-process pays its start-up (imports, storage) once, so short pruned trials dilute the jobs-2 gain.
-The machine's own ceiling comes first: the same short training run alone, then two copies at once
-(separate processes, one torch thread each, alternating over rounds); 2 x alone / pair is the most
-any two workers can gain here, whatever the harness does. ``--jobs 1`` gives its one worker both
-cores' torch threads, so its run alone with two threads is measured too: two workers can gain at
-most 2 x (one thread alone) / pair over it, divided by what the second thread buys.
+and trial cost varies with the network). The sides alternate over ``--rounds`` (jobs 1 first in even
+rounds, jobs 2 first in odd ones), and each side's walls and trials are summed over the rounds. Each
+study's line also gives the trials' summed time and how busy its workers were: with pruning, two
+workers judge a trial against fewer finished trials than one worker would (the median rule waits for
+its start-up trials, and a trial's peers may still be running), so they can do more work for the
+same count of finished trials. Goals: jobs-2 / jobs-1 trials per hour >= 1.7; unpruned / pruned mean
+trial cost >= 2. Each study process pays its start-up (imports, storage) once, so short pruned
+trials dilute the jobs-2 gain. The machine's own ceiling comes first: the same short training run
+alone, then two copies at once (separate processes, one torch thread each, alternating over rounds);
+2 x alone / pair is the most any two workers can gain here, whatever the harness does. ``--jobs 1``
+gives its one worker both cores' torch threads, so its run alone with two threads is measured too:
+two workers can gain at most 2 x (one thread alone) / pair over it, divided by what the second
+thread buys.
 Run: .venv/bin/python bench/bench_tune.py --trials 12 --rounds 2
 """
 
@@ -49,8 +53,11 @@ def bench_params(count: int) -> list[dict[str, object]]:
     return [suggest(drawer.ask(), space) for _ in range(count)]
 
 
-def run_study(trials: int, jobs: int, pruner: str, params: list[dict[str, object]]) -> tuple[float, int, int]:
-    """Wall seconds, finished trials and pruned trials of one fresh study that starts from ``params``."""
+def run_study(
+    trials: int, jobs: int, pruner: str, params: list[dict[str, object]]
+) -> tuple[float, int, int, float]:
+    """Wall seconds, finished trials, pruned trials and the trials' summed seconds (the work done) of
+    one fresh study that starts from ``params``."""
     with tempfile.TemporaryDirectory() as tmp:
         journal = Path(tmp) / "runs" / "studies" / STUDY.stem / "journal.log"
         journal.parent.mkdir(parents=True)
@@ -84,7 +91,12 @@ def run_study(trials: int, jobs: int, pruner: str, params: list[dict[str, object
         )
         finished = study.get_trials(states=(TrialState.COMPLETE, TrialState.PRUNED))
         pruned = [t for t in finished if t.state == TrialState.PRUNED]
-    return wall, len(finished), len(pruned)
+        work = sum(
+            (t.datetime_complete - t.datetime_start).total_seconds()
+            for t in finished
+            if t.datetime_complete and t.datetime_start
+        )
+    return wall, len(finished), len(pruned), work
 
 
 SCALING_RUN = ["ddqn-initial", "--set", "budget.episodes=null", "--set", "budget.timesteps=4000"]
@@ -128,6 +140,13 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=12, help="trials per study (default 12)")
     parser.add_argument("--rounds", type=int, default=2, help="rounds of the four studies, sides alternating")
     parser.add_argument("--no-scaling", action="store_true", help="skip the machine's two-process ceiling")
+    parser.add_argument(
+        "--kinds",
+        nargs="+",
+        choices=("unpruned", "pruned"),
+        default=["unpruned", "pruned"],
+        help="which studies",
+    )
     args = parser.parse_args()
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     if not args.no_scaling:
@@ -139,26 +158,30 @@ def main() -> None:
     params = bench_params(args.trials + 4)  # jobs 2 may start a trial or two past --trials
     totals: dict[str, list[float]] = {}
     for round_index in range(args.rounds):
-        for kind, pruner in (("unpruned", "none"), ("pruned", "median")):
+        for kind, pruner in [
+            (k, p) for k, p in (("unpruned", "none"), ("pruned", "median")) if k in args.kinds
+        ]:
             for jobs in (1, 2) if round_index % 2 == 0 else (2, 1):
                 label = f"jobs {jobs}, {kind}"
-                wall, finished, pruned = run_study(args.trials, jobs, pruner, params)
+                wall, finished, pruned, work = run_study(args.trials, jobs, pruner, params)
                 total = totals.setdefault(label, [0.0, 0.0])
                 total[0], total[1] = total[0] + wall, total[1] + finished
                 print(
                     f"round {round_index} {label:<16} {finished} trials ({pruned} pruned) in {wall:6.1f} s: "
-                    f"{3600 * finished / wall:6.1f} trials/hour, {wall / finished:5.1f} s/trial",
+                    f"{3600 * finished / wall:6.1f} trials/hour, {wall / finished:5.1f} s/trial; "
+                    f"trials' summed time {work:6.1f} s, busy {work / (jobs * wall):.0%} of {jobs} worker(s)",
                     flush=True,
                 )
     rate = {k: v[1] / v[0] for k, v in totals.items()}
     cost = {k: v[0] / v[1] for k, v in totals.items()}
-    for kind in ("unpruned", "pruned"):
+    for kind in args.kinds:
         print(
             f"trials/hour jobs 2 / jobs 1 ({kind}, {args.rounds} rounds): "
             f"{rate[f'jobs 2, {kind}'] / rate[f'jobs 1, {kind}']:.2f} (goal >= 1.7)"
         )
-    saving = cost["jobs 1, unpruned"] / cost["jobs 1, pruned"]
-    print(f"mean trial cost unpruned / pruned (jobs 1): {saving:.2f} (goal >= 2)")
+    if len(args.kinds) == 2:
+        saving = cost["jobs 1, unpruned"] / cost["jobs 1, pruned"]
+        print(f"mean trial cost unpruned / pruned (jobs 1): {saving:.2f} (goal >= 2)")
 
 
 if __name__ == "__main__":
