@@ -38,6 +38,7 @@ from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
 
 STUDY = Path(__file__).with_name("bench-study.yaml")
+PRUNERS = {"unpruned": "none", "pruned": "median"}  # the studies each round runs, by --pruner
 
 
 def _env() -> dict[str, str]:
@@ -143,8 +144,8 @@ def main() -> None:
     parser.add_argument(
         "--kinds",
         nargs="+",
-        choices=("unpruned", "pruned"),
-        default=["unpruned", "pruned"],
+        choices=tuple(PRUNERS),
+        default=list(PRUNERS),
         help="which studies",
     )
     args = parser.parse_args()
@@ -158,12 +159,10 @@ def main() -> None:
     params = bench_params(args.trials + 4)  # jobs 2 may start a trial or two past --trials
     totals: dict[str, list[float]] = {}
     for round_index in range(args.rounds):
-        for kind, pruner in [
-            (k, p) for k, p in (("unpruned", "none"), ("pruned", "median")) if k in args.kinds
-        ]:
+        for kind in args.kinds:
             for jobs in (1, 2) if round_index % 2 == 0 else (2, 1):
                 label = f"jobs {jobs}, {kind}"
-                wall, finished, pruned, work = run_study(args.trials, jobs, pruner, params)
+                wall, finished, pruned, work = run_study(args.trials, jobs, PRUNERS[kind], params)
                 total = totals.setdefault(label, [0.0, 0.0])
                 total[0], total[1] = total[0] + wall, total[1] + finished
                 print(

@@ -153,11 +153,16 @@ def load_study(method: str) -> StudyDef:
     )
     if study.zoo is not None:
         load_raw(study.zoo)  # an unknown experiment name fails here, naming it
-    build_config(study, {name: first_choice(spec) for name, spec in study.space.items()})  # keys must exist
+    build_config(study, first_choices(study.space))  # keys must exist
     return study
 
 
-def first_choice(spec: dict[str, Any]) -> Any:
+def first_choices(space: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """A value of every parameter of ``space``: each range's low end, each categorical's first choice."""
+    return {name: _first_choice(spec) for name, spec in space.items()}
+
+
+def _first_choice(spec: dict[str, Any]) -> Any:
     if spec["type"] != "categorical":
         return spec["low"]
     choices = spec["choices"]

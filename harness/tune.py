@@ -24,7 +24,7 @@ import optuna
 from optuna.trial import TrialState
 from tqdm.auto import tqdm
 
-from harness.config import load_experiment, load_raw
+from harness.config import load_raw, validate
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.pool import Event, Task, can_fork, run_tasks, threads_per_worker
 from harness.rundir import RUNS_DIR
@@ -240,15 +240,16 @@ def enqueued_params(study_def: StudyDef, experiment: str) -> dict[str, Any]:
     its run's config.yaml shows them), its ``provenance.params`` (a tuned row or a best.yaml) over
     those, e.g. to start a study from the configuration it must beat or from an earlier study's pick."""
     raw, path = load_raw(experiment)
+    config = validate(raw, str(path), path.stem).to_dict()
+    provenance = config.pop("provenance", None) or {}
     overrides = {
         f"{section}.{key}": value
-        for section, values in load_experiment(experiment).to_dict().items()
+        for section, values in config.items()
         if isinstance(values, dict)
         for key, value in values.items()
     }
-    params = (raw.get("provenance") or {}).get("params")
-    if isinstance(params, dict):
-        overrides.update(params)
+    if isinstance(provenance.get("params"), dict):
+        overrides.update(provenance["params"])
     return space_params(study_def, overrides, f"--enqueue {experiment} ({path})")
 
 

@@ -26,7 +26,7 @@ from harness.study import (
     STUDIES_DIR,
     TrialGuard,
     build_config,
-    first_choice,
+    first_choices,
     load_study,
     objective_value,
     run_trial,
@@ -86,7 +86,7 @@ def test_every_study_file_parses_and_ddqn_starts_from_the_paper():
     } <= set(ppo)
     # the paper's rollout (one env, 400 steps) stays a choice; trial.test reaches every trial's config
     assert ppo["rollout"]["choices"]["1x400"] == {"env.n_envs": 1, "algo.n_steps": 400}
-    params = {name: first_choice(spec) for name, spec in ppo.items()} | {"rollout": "8x50"}
+    params = first_choices(ppo) | {"rollout": "8x50"}
     trial_config = build_config(ppo_study, params)
     assert (trial_config.env.n_envs, trial_config.algo["n_steps"], trial_config.test_batch) == (8, 50, 10)
     assert load_experiment("ppo").test_batch == 1  # the base row itself is left as it is
@@ -192,7 +192,7 @@ def test_a_diverged_q_network_is_pruned_with_the_reason_before_it_burns_its_budg
     """Finite but exploding Q-values (the NaN check passes them) stop the trial: the bound is ten
     times the largest return, max(1, |terminal_reward|) / (1 - gamma)."""
     study_def = load_study(TINY)
-    config = build_config(study_def, {name: first_choice(spec) for name, spec in study_def.space.items()})
+    config = build_config(study_def, first_choices(study_def.space))
     assert config.env.terminal_reward == -100 and value_bound(config, 0.95) == pytest.approx(20_000.0)
     model = build_model(config, make_vec_env(config, seed=0), seed=0)
     study = optuna.create_study(direction="maximize", pruner=optuna.pruners.NopPruner())
