@@ -14,7 +14,7 @@
    both timed in this run on the same visited states: frames/s one state per call (the per-env
    wrapper) and in batches (VecFastPixels: n_envs states per call, and large batches); goal >= 20x.
    Then the pixel agreement with pygame's frames over --states random states in the non-terminal
-   box plus real trajectories, at downsample 2 and 4, and where any mismatch falls: within one
+   box plus real trajectories, at downsample 2, 4 and 8, and where any mismatch falls: within one
    pixel of an edge of the pygame frame (full resolution) or elsewhere.
 5. The paper cnn-dqn's greedy test (pygame frames, an untrained network, --test-episodes held-out
    seeds): test frames/s one episode at a time (test.batch: 1, a batch-1 forward a step) against
@@ -198,14 +198,15 @@ def visited_states(count: int, seed: int = 0) -> np.ndarray:
 
 def render_speed(states: np.ndarray, downsample: int, rounds: int = 3) -> dict[str, float]:
     """Median seconds per frame over rounds, all on ``states``: render() + PixelObservation, the fast
-    per-env wrapper (one state per call), and the fast renderer on batches of 4, 8 and all states."""
+    per-env wrapper (one state per call), and the fast renderer on batches of 4, 8, 16 (pixel-ppo's
+    envs) and all states."""
     pygame_env = PixelObservation(gym.make("CartPole-v1", render_mode="rgb_array"), downsample)
     fast_env = FastPixelObservation(gym.make("CartPole-v1"), downsample)
     pygame_env.reset(seed=0)
     fast_env.reset(seed=0)
     draw = fast_env.renderer
     costs: dict[str, list[float]] = {"pygame": [], "fast, 1 per call": []}
-    batches = (4, 8, len(states))
+    batches = (4, 8, 16, len(states))
     for _ in range(rounds):
         for name, env in (("pygame", pygame_env), ("fast, 1 per call", fast_env)):
             start = time.perf_counter()
@@ -263,11 +264,14 @@ def mismatches(states: np.ndarray, frames: np.ndarray, downsample: int) -> dict[
     }
 
 
+DOWNSAMPLES = (2, 4, 8)  # the paper's cnn-dqn, cnn-dqn-stack and cnn-ppo, pixel-ppo
+
+
 def render_section(frames: int, random_states: int, trajectory_states: int, chunk: int = 500) -> None:
     """Section 4: the fast renderer's speed and its agreement with pygame's frames."""
     states = visited_states(frames)
     render_speed(states[:100], 2, rounds=1)  # warm-up: pygame's first frames, numpy's first calls
-    for downsample in (2, 4):
+    for downsample in DOWNSAMPLES:
         cost = render_speed(states, downsample)
         base = cost.pop("pygame")
         rates = ", ".join(f"{name} {1 / c:.0f} ({base / c:.1f}x)" for name, c in cost.items())
@@ -276,7 +280,7 @@ def render_section(frames: int, random_states: int, trajectory_states: int, chun
     box = np.zeros((random_states, 4))
     box[:, 0], box[:, 2] = rng.uniform(-2.4, 2.4, random_states), rng.uniform(-0.2095, 0.2095, random_states)
     for name, sample in (("random states", box), ("trajectory states", visited_states(trajectory_states, 1))):
-        totals: dict[int, Counter[str]] = {2: Counter(), 4: Counter()}
+        totals: dict[int, Counter[str]] = {downsample: Counter() for downsample in DOWNSAMPLES}
         for first in range(0, len(sample), chunk):  # full frames are 240 kB each: a chunk at a time
             drawn = pygame_frames(sample[first : first + chunk])
             for downsample, total in totals.items():

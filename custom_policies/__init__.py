@@ -1,21 +1,23 @@
 """Stable-Baselines3 extensions for the paper's methods, in SB3's layout: one folder per algorithm.
 
 ``dqn/`` (PaperDQN, its Q-networks and policy), ``ppo/`` (PaperPPO, its policy and rollout buffer),
-``extractors`` (PaperCNN), ``optimizers`` (ChunkedRMSprop), ``initializers`` (Keras weight init),
-``precision`` (autocast dtype), ``memory`` (glibc heap setting), ``metrics`` (the algorithm-logger
-contract). Nothing here imports the harness.
+``extractors`` (PaperCNN, SmallCNN, KeypointCNN), ``optimizers`` (ChunkedRMSprop),
+``initializers`` (Keras weight init), ``precision`` (autocast dtype), ``memory`` (glibc heap
+setting), ``metrics`` (the algorithm-logger contract). Nothing here imports the harness.
 """
 
 from custom_policies.dqn import DuelingQNetwork, PaperDQN, PaperQPolicy
-from custom_policies.extractors import PaperCNN
+from custom_policies.extractors import KeypointCNN, PaperCNN, SmallCNN
 from custom_policies.ppo import PaperActorCriticPolicy, PaperPPO, RewardToGoRolloutBuffer
 
 __all__ = [
     "DuelingQNetwork",
+    "KeypointCNN",
     "PaperActorCriticPolicy",
     "PaperCNN",
     "PaperDQN",
     "PaperPPO",
     "PaperQPolicy",
     "RewardToGoRolloutBuffer",
+    "SmallCNN",
 ]

@@ -8,6 +8,12 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 
+def output_shape(module: nn.Module, input_shape: tuple[int, ...]) -> tuple[int, ...]:
+    """The shape of ``module``'s output for one input of ``input_shape`` (no batch axis)."""
+    with th.no_grad():
+        return tuple(module(th.zeros(1, *input_shape)).shape[1:])
+
+
 class PaperCNN(BaseFeaturesExtractor):
     """The paper's convolutional trunk: conv 64 3x3, maxpool 2, conv 128 3x3, maxpool 2, flatten.
 
@@ -28,10 +34,77 @@ class PaperCNN(BaseFeaturesExtractor):
             nn.ReLU(),
             nn.Flatten(),
         )
-        with th.no_grad():
-            features_dim = cnn(th.zeros(1, *observation_space.shape)).shape[1]
+        (features_dim,) = output_shape(cnn, observation_space.shape)
         super().__init__(observation_space, features_dim)
         self.cnn = cnn
 
     def forward(self, observations: th.Tensor) -> th.Tensor:
         return self.cnn(observations)
+
+
+class SmallCNN(BaseFeaturesExtractor):
+    """A plain strided CNN sized for a 2-core CPU and small binarised CartPole frames.
+
+    conv 16 3x3 stride 2, conv 32 3x3 stride 2, flatten, dense ``features_dim``, each followed by a
+    ReLU. On 4 stacked 30x75 frames (``env.downsample: 8``) it has ~0.9M parameters and ~1.7M
+    multiply-adds a frame stack, about a twentieth of NatureCNN on 60x150 frames.
+
+    :param observation_space: channel-first ``(C, H, W)`` frames (stacked frames on the channel axis).
+    :param features_dim: width of the dense layer, the features the policy heads read.
+    """
+
+    def __init__(self, observation_space: spaces.Box, features_dim: int = 256) -> None:
+        channels = observation_space.shape[0]
+        cnn = nn.Sequential(
+            nn.Conv2d(channels, 16, kernel_size=3, stride=2),
+            nn.ReLU(),
+            nn.Conv2d(16, 32, kernel_size=3, stride=2),
+            nn.ReLU(),
+            nn.Flatten(),
+        )
+        (flat,) = output_shape(cnn, observation_space.shape)
+        super().__init__(observation_space, features_dim)
+        self.cnn = cnn
+        self.linear = nn.Sequential(nn.Linear(flat, features_dim), nn.ReLU())
+
+    def forward(self, observations: th.Tensor) -> th.Tensor:
+        return self.linear(self.cnn(observations))
+
+
+class KeypointCNN(BaseFeaturesExtractor):
+    """A small CNN over the stacked frames, then a spatial soft-argmax: where each feature map peaks.
+
+    Each feature is the expected (x, y) position in [-1, 1] under a softmax over one feature map
+    (the "spatial softmax" of Levine et al. 2016's visuomotor policies and of robomimic's image
+    encoders). CartPole's state is positions (the cart's, the pole's) and their rates of change: a
+    map that finds the cart in the newest frame gives its position as a feature, and a rate is the
+    difference of two such features, which the policy's first linear layer can form.
+
+    conv 16 over the stacked frames (3x3 stride 2, or ``stride`` x ``stride`` patches for a stride
+    above 3), ReLU, conv ``keypoints`` 3x3 padded, then the soft-argmax with a learned temperature
+    per map.
+
+    :param observation_space: channel-first ``(C, H, W)`` binarised frames, C stacked frames.
+    :param keypoints: feature maps, each giving one (x, y) keypoint: ``2 * keypoints`` features.
+    :param stride: the first convolution's stride; 4 on 60x150 frames gives the maps of stride 2
+        on 30x75 frames, from every pixel of the finer frame.
+    """
+
+    def __init__(self, observation_space: spaces.Box, keypoints: int = 32, stride: int = 2) -> None:
+        channels, height, width = observation_space.shape
+        super().__init__(observation_space, keypoints * 2)
+        self.cnn = nn.Sequential(
+            nn.Conv2d(channels, 16, kernel_size=max(3, stride), stride=stride),
+            nn.ReLU(),
+            nn.Conv2d(16, keypoints, kernel_size=3, padding=1),
+        )
+        _, rows, cols = output_shape(self.cnn, (channels, height, width))
+        self.log_temperature = nn.Parameter(th.zeros(keypoints))
+        xs, ys = th.linspace(-1.0, 1.0, cols), th.linspace(-1.0, 1.0, rows)
+        grid = th.stack((xs.repeat(rows), ys.repeat_interleave(cols)), 1)
+        self.grid: th.Tensor
+        self.register_buffer("grid", grid, persistent=False)  # (rows * cols, 2): each cell's (x, y)
+
+    def forward(self, observations: th.Tensor) -> th.Tensor:
+        logits = self.cnn(observations).flatten(2) * self.log_temperature.exp()[:, None]
+        return (th.softmax(logits, dim=-1) @ self.grid).flatten(1)

@@ -111,6 +111,7 @@ class PeriodicEval(BaseCallback):
             "mean": float(np.mean(scores)),
         }
         self.results.append(result)
+        self.logger.record("eval/mean_score", result["mean"])  # TensorBoard, at SB3's next dump
         return result
 
     def _on_step(self) -> bool:

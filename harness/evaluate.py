@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -15,12 +16,27 @@ from harness.episodes import held_out_seeds, run_episodes
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.rundir import read_status, write_atomic
 from harness.safe_load import load_model
+from harness.schema import RENDERERS
+
+
+def test_file(run_dir: Path, renderer: str | None = None) -> Path:
+    """``test.json``, or ``test-RENDERER.json`` for a test on another renderer than the run's own."""
+    return run_dir / (f"test-{renderer}.json" if renderer else "test.json")
 
 
 def evaluate(
-    run_dir: Path, episodes: int | None = None, video: bool = False, device: str = "cpu"
+    run_dir: Path,
+    episodes: int | None = None,
+    video: bool = False,
+    device: str = "cpu",
+    renderer: str | None = None,
 ) -> dict[str, Any]:
-    """Play the test episodes of a finished run and write ``test.json``."""
+    """Play the test episodes of a finished run and write ``test.json``.
+
+    :param renderer: play a pixel run's test episodes on this renderer's frames (``pygame`` or
+        ``fast``) rather than on the one it trained with; the result then goes to
+        ``test-RENDERER.json``, beside the run's own test.json, which stays as it is.
+    """
     run_dir = Path(run_dir)
     if not (run_dir / "config.yaml").is_file():
         raise HarnessError(
@@ -32,6 +48,15 @@ def evaluate(
     if episodes is not None and episodes <= 0:
         raise HarnessError(f"--episodes must be positive, got {episodes}")
     config, _ = read_run_config(run_dir / "config.yaml")
+    if renderer is not None:
+        if renderer not in RENDERERS:
+            raise HarnessError(f"--renderer must be one of {', '.join(RENDERERS)}, got {renderer!r}")
+        if not config.pixels:
+            raise HarnessError(f"--renderer {renderer}: {run_dir} is a state run; renderers draw pixel runs")
+        if renderer == config.env.renderer:
+            renderer = None  # the run's own renderer: its own test.json
+        else:
+            config = dataclasses.replace(config, env=dataclasses.replace(config.env, renderer=renderer))
     episodes = episodes or config.test_episodes
     model = load_model(config, run_dir / "model.zip", device=device)
     seeds = held_out_seeds(episodes)
@@ -45,8 +70,9 @@ def evaluate(
         "episodes": episodes,
         "seeds": seeds,
         "paper_score": config.paper_score,
+        **({"renderer": config.env.renderer} if config.pixels else {}),
     }
-    write_atomic(run_dir / "test.json", json.dumps(result, indent=1) + "\n")
+    write_atomic(test_file(run_dir, renderer), json.dumps(result, indent=1) + "\n")
     return result
 
 
@@ -66,8 +92,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--video", action="store_true", help="also write videos/test-episode-0.mp4")
     parser.add_argument("--device", default="cpu", help="torch device (default cpu)")
+    parser.add_argument(
+        "--renderer",
+        help="pixel runs: play the test on this renderer's frames (pygame or fast) instead of the "
+        "run's own; writes test-RENDERER.json",
+    )
     args = parser.parse_args(argv)
-    result = evaluate(args.run_dir, args.episodes, args.video, args.device)
+    result = evaluate(args.run_dir, args.episodes, args.video, args.device, args.renderer)
     print(f"{args.run_dir}: {describe(result)}")
     return 0
 

@@ -27,7 +27,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, Flatten
 from stable_baselines3.dqn.policies import DQNPolicy
 from torch import nn
 
-from custom_policies import PaperCNN, PaperDQN, PaperPPO
+from custom_policies import KeypointCNN, PaperCNN, PaperDQN, PaperPPO, SmallCNN
 from custom_policies.initializers import INIT_SCHEMES
 from custom_policies.optimizers import ChunkedRMSprop
 from harness.errors import HarnessError
@@ -48,6 +48,8 @@ EXTRACTORS: dict[str, type[BaseFeaturesExtractor]] = {
     "flatten": FlattenExtractor,  # SB3's default for vector observations
     "paper": PaperCNN,
     "nature": NatureCNN,
+    "small": SmallCNN,  # a small strided CNN, sized for this CPU
+    "keypoints": KeypointCNN,  # per-frame CNN + spatial soft-argmax: where things are, per frame
 }
 INITS: tuple[str, ...] = INIT_SCHEMES
 
@@ -62,6 +64,8 @@ POLICY_KEYWORDS: dict[str, str] = {
     "ortho_init": "ortho_init",
     "n_quantiles": "n_quantiles",
     "extractor": "features_extractor_class",
+    "extractor_kwargs": "features_extractor_kwargs",
+    "share_extractor": "share_features_extractor",
     "normalize_images": "normalize_images",
 }
 # Arguments the harness passes itself, or classes the method fixes: never an experiment's.

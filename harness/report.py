@@ -13,7 +13,7 @@ import numpy as np
 import pandas as pd
 
 from harness.errors import ArgumentParser, HarnessError, run_cli
-from harness.rundata import RunData, finished_runs, test_episodes_text
+from harness.rundata import DamagedRun, RunData, finished_runs, read_test, test_episodes_text
 from harness.rundir import RUNS_DIR, write_atomic
 from harness.stats import SOLVED, iqm, mean_ci
 
@@ -124,6 +124,37 @@ def tuned_markdown(summary: pd.DataFrame, found: dict[str, list[RunData]]) -> li
     return [*lines, ""]
 
 
+def renderers_markdown(found: dict[str, list[RunData]]) -> list[str]:
+    """Runs trained on the fast renderer, tested on its frames and again on pygame's
+    (test-pygame.json, which harness.reproduce writes for them): per seed, both test means."""
+    lines = []
+    for name, runs in found.items():
+        for run in runs:
+            path = run.run_dir / "test-pygame.json"
+            try:
+                pygame = read_test(path)
+            except (DamagedRun, FileNotFoundError):  # never tested on pygame's frames, or damaged
+                continue
+            own, wall = run.test, _final_walls([run])[0]
+            lines.append(
+                f"| {name} | {run.seed} | {own['mean']:.1f} ± {own['std']:.1f} "
+                f"| {pygame['mean']:.1f} ± {pygame['std']:.1f} | {wall / 60:.1f} |"
+            )
+    if not lines:
+        return []
+    return [
+        "## Pixel runs on both renderers",
+        "",
+        "Trained on the fast renderer's frames; the same model's test episodes (the same seeds) played "
+        "on the fast renderer's frames and on pygame's (render() + PixelObservation).",
+        "",
+        "| experiment | seed | test, fast frames (mean ± std) | test, pygame frames | training min |",
+        "|---|---|---|---|---|",
+        *lines,
+        "",
+    ]
+
+
 PACKAGES = (
     "cartpole-harness",
     "torch",
@@ -228,7 +259,7 @@ def results_markdown(
             f"| {_fmt(row['timesteps_to_500'], 0)} | {_fmt(row['wall_s_to_500'], 1)} | {row['wall_s']:.0f} "
             f"| {video} |"
         )
-    lines += ["", *tuned_markdown(summary, found), "## Figures", ""]
+    lines += ["", *tuned_markdown(summary, found), *renderers_markdown(found), "## Figures", ""]
     for name, caption in figures:
         lines += [
             f"![{name}](figures/{name})",

@@ -149,13 +149,19 @@ def estimate_s(job: Job, quick: bool) -> float:
 
 
 def run_job(job: Job) -> None:
-    """Train (unless finished) and test one run, in a worker process."""
+    """Train (unless finished) and test one run, in a worker process.
+
+    A run on the fast renderer is also tested on pygame's frames (test-pygame.json), first, so that
+    test.json, the finished-run mark, comes last.
+    """
     from harness.evaluate import evaluate
     from harness.train import train
 
+    config = load_experiment(job.experiment, job.overrides)
     if read_status(job.run_dir) != "done":
-        config = load_experiment(job.experiment, job.overrides)
         train(config, job.seed, job.run_dir, progress_bar=False, device=job.device)
+    if config.pixels and config.env.renderer != "pygame":
+        evaluate(job.run_dir, device=job.device, renderer="pygame")
     evaluate(job.run_dir, video=job.video, device=job.device)
 
 

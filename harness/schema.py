@@ -36,7 +36,7 @@ OBSERVATIONS = ("state", "pixels")
 RENDERERS = ("pygame", "fast")  # env.renderer: who draws a pixel observation (README, Pixel observations)
 # paper: the paper's experiments; comparison: SB3 rows and pixel agents; zoo: rl-zoo3's tuned
 # settings; tuned: from a study; custom: the user's own (not in make reproduce).
-GROUPS = ("paper", "comparison", "zoo", "tuned", "custom")
+GROUPS = ("paper", "comparison", "zoo", "tuned", "extra", "custom")  # extra, custom: not in the matrix
 SCHEDULE = re.compile(r"^lin_(\d+(?:\.\d*)?(?:[eE][-+]?\d+)?)$")
 
 
@@ -104,6 +104,8 @@ SECTION_RULES: dict[str, dict[str, Rule]] = {
         "ortho_init": (lambda v: isinstance(v, bool), "true or false"),
         "n_quantiles": (_positive_int, "a positive integer"),
         "extractor": (lambda v: v in EXTRACTORS, _names(EXTRACTORS)),
+        "extractor_kwargs": (lambda v: isinstance(v, dict), "a mapping of the extractor's arguments"),
+        "share_extractor": (lambda v: isinstance(v, bool), "true or false"),
         "normalize_images": (lambda v: isinstance(v, bool), "true or false"),
     },
     "budget": {

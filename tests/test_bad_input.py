@@ -106,6 +106,8 @@ CASES = [
     ("evaluate", ["{finished}", "--episodes", "0"], "--episodes must be positive"),
     ("evaluate", ["{finished}", "--episodes", "-3"], "--episodes must be positive"),
     ("evaluate", ["{finished}", "--device", "bogus"], "--device must be cpu, cuda"),
+    ("evaluate", ["{finished}", "--renderer", "opengl"], "--renderer must be one of pygame, fast"),
+    ("evaluate", ["{finished}", "--renderer", "pygame"], "is a state run; renderers draw pixel runs"),
     ("evaluate", ["{corrupt}"], "is not a readable SB3 model file"),
     ("evaluate", ["{payload}"], "refusing to unpickle it"),
     # tune

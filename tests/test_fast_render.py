@@ -57,7 +57,7 @@ def agreement(fast: np.ndarray, reference: np.ndarray) -> float:
     return float((fast == reference).mean())
 
 
-@pytest.mark.parametrize("downsample", [2, 4])
+@pytest.mark.parametrize("downsample", [2, 4, 8])
 def test_random_states_match_pygame(downsample):
     states = random_states(500, seed=downsample)
     reference = pygame_observations(states, downsample)
@@ -73,7 +73,7 @@ def test_random_states_match_pygame(downsample):
     )
 
 
-@pytest.mark.parametrize("downsample", [2, 4])
+@pytest.mark.parametrize("downsample", [2, 4, 8])
 def test_real_trajectories_match_pygame(downsample):
     """The same seeds and actions through both wrappers: every observation agrees, pygame untouched."""
     pygame_env = PixelObservation(gym.make("CartPole-v1", render_mode="rgb_array"), downsample)

@@ -127,9 +127,10 @@ def test_matrix_is_the_grouped_experiments_times_their_seeds(tmp_path):
     grouped = ("paper", "comparison", "zoo", "tuned")
     state = [n for n, c in groups.items() if c.group in grouped and not c.pixels]
     pixel = [n for n, c in groups.items() if c.group in grouped and c.pixels]
-    assert sorted(pixel) == ["cnn-dqn", "cnn-dqn-stack", "cnn-ppo"]
+    assert sorted(pixel) == ["cnn-dqn", "pixel-ppo"]
+    assert {groups[name].group for name in ("cnn-dqn-stack", "cnn-ppo")} == {"extra"}  # --only runs them
     assert len(state) == 16
-    assert len(jobs) == 16 * 3 + 3 * 2
+    assert len(jobs) == 16 * 3 + 2 * 2
     assert [job.key for job in jobs if job.experiment == "ddqn-v2"] == [f"ddqn-v2/seed-{s}" for s in range(3)]
     assert [job.video for job in jobs if job.experiment == "ddqn-v2"] == [True, False, False]
     assert {job.run_dir for job in jobs if job.experiment == "ppo"} == {

@@ -10,7 +10,7 @@
 description: Double DQN, NatureCNN on 4 stacked 60x150 binarised frames, 4 envs, 1e5 steps
 method: ddqn                # Double DQN: Y = r + gamma * Q'(s', argmax_a Q(s', a)) (target_mode double)
 paper_score: null
-group: comparison
+group: extra               # kept for reference, not in the default matrix: python -m harness.reproduce --only cnn-dqn-stack
 estimate_s: 2100          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1

@@ -8,7 +8,7 @@
 description: SB3 PPO, NatureCNN on 4 stacked 60x150 binarised frames, 8 envs, 5e5 steps
 method: sb3-ppo
 paper_score: null
-group: comparison
+group: extra               # kept for reference, not in the default matrix: python -m harness.reproduce --only cnn-ppo
 estimate_s: 3100          # seconds a run, one torch thread, this 2-core machine
 env:
   id: CartPole-v1

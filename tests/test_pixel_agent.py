@@ -1,0 +1,76 @@
+"""The pixel agent (pixel-ppo): its keypoint CNN, and its test on both renderers' frames."""
+
+from __future__ import annotations
+
+import json
+import os
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+
+import numpy as np
+import pytest
+import torch as th
+from gymnasium import spaces
+
+from custom_policies import KeypointCNN, SmallCNN
+from harness.config import load_experiment
+from harness.evaluate import evaluate
+from harness.report import report
+from harness.train import train
+
+
+def test_keypoints_are_the_soft_argmax_of_each_feature_map():
+    """With a sharp temperature, each feature is the (x, y) in [-1, 1] of its map's peak."""
+    space = spaces.Box(0, 1, (2, 30, 75), np.uint8)
+    cnn = KeypointCNN(space, keypoints=3)
+    _, _, rows, cols = cnn.cnn(th.zeros(1, *space.shape)).shape
+    assert (rows, cols) == (14, 37) and cnn.features_dim == 6
+    peaks = [(0, 0), (13, 36), (7, 18)]  # (row, col) of each map's single hot cell
+    maps = th.zeros(1, 3, rows, cols)
+    for k, (row, col) in enumerate(peaks):
+        maps[0, k, row, col] = 1.0
+    cnn.cnn = th.nn.Identity()  # the soft-argmax alone, on maps we know
+    with th.no_grad():
+        cnn.log_temperature.fill_(np.log(50.0))
+        points = cnn(maps).reshape(3, 2)
+    expected = th.tensor([[-1.0, -1.0], [1.0, 1.0], [0.0, -1.0 + 2.0 * 7 / 13]])  # column 18 of 37 is x = 0
+    assert th.allclose(points, expected, atol=1e-3), points
+    with th.no_grad():  # a flat map (temperature 0 after exp(-inf)) averages to the centre
+        cnn.log_temperature.fill_(-float("inf"))
+        assert th.allclose(cnn(maps), th.zeros(1, 6), atol=1e-6)
+
+
+@pytest.mark.parametrize("extractor", [KeypointCNN, SmallCNN])
+def test_pixel_extractors_learn_through_every_parameter(extractor):
+    space = spaces.Box(0, 1, (4, 30, 75), np.uint8)
+    th.manual_seed(0)
+    cnn = extractor(space)
+    frames = (th.rand(5, 4, 30, 75) > 0.9).float()
+    out = cnn(frames)
+    assert out.shape == (5, cnn.features_dim) and th.isfinite(out).all()
+    assert not th.allclose(out[0], out[1])  # different frames, different features
+    out.square().sum().backward()
+    assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in cnn.parameters())
+
+
+def test_pixel_agent_tests_the_same_on_the_pygame_renderers_frames(tmp_path):
+    """A pixel-ppo run trains on the fast renderer; --renderer pygame replays its test on pygame's
+    frames into test-pygame.json and leaves test.json alone. The frames are equal, so the scores are;
+    the report shows both per seed."""
+    config = load_experiment("pixel-ppo", ["budget.timesteps=256", "test.episodes=4", "algo.n_steps=16"])
+    assert config.env.renderer == "fast"
+    run_dir = train(config, 0, tmp_path / "runs" / "pixel-ppo" / "seed-0", progress_bar=False)
+    own = evaluate(run_dir)
+    before = (run_dir / "test.json").read_bytes()
+    pygame = evaluate(run_dir, renderer="pygame")
+    assert (run_dir / "test.json").read_bytes() == before
+    written = json.loads((run_dir / "test-pygame.json").read_text())
+    assert written["renderer"] == "pygame" and own["renderer"] == "fast"
+    assert written["scores"] == pygame["scores"] == own["scores"] and len(set(own["scores"])) > 1
+    assert evaluate(run_dir, renderer="fast")["scores"] == own["scores"]  # its own: test.json again
+    assert not (run_dir / "test-fast.json").exists()
+    report(tmp_path / "runs", tmp_path / "results", warn=False)
+    results = (tmp_path / "results" / "RESULTS.md").read_text()
+    mean, std = own["mean"], own["std"]
+    assert "## Pixel runs on both renderers" in results
+    assert f"| pixel-ppo | 0 | {mean:.1f} ± {std:.1f} | {mean:.1f} ± {std:.1f} |" in results
