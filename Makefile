@@ -86,6 +86,7 @@ bench: install
 	$(PY) bench/bench_speedup.py
 	$(PY) bench/bench_ppo.py
 	$(PY) bench/bench_tune.py
+	$(PY) bench/bench_journal.py
 	$(PY) bench/bench_pixels.py
 
 bench-pixels: install

@@ -47,7 +47,7 @@ class SmallCNN(BaseFeaturesExtractor):
 
     conv 16 3x3 stride 2, conv 32 3x3 stride 2, flatten, dense ``features_dim``, each followed by a
     ReLU. On 4 stacked 30x75 frames (``env.downsample: 8``) it has ~0.9M parameters and ~1.7M
-    multiply-adds a frame stack, about a twentieth of NatureCNN on 60x150 frames.
+    multiply-adds a frame stack, about a seventh of NatureCNN's on 60x150 frames.
 
     :param observation_space: channel-first ``(C, H, W)`` frames (stacked frames on the channel axis).
     :param features_dim: width of the dense layer, the features the policy heads read.

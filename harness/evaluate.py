@@ -19,7 +19,7 @@ from harness.safe_load import load_model
 from harness.schema import RENDERERS
 
 
-def test_file(run_dir: Path, renderer: str | None = None) -> Path:
+def test_path(run_dir: Path, renderer: str | None = None) -> Path:
     """``test.json``, or ``test-RENDERER.json`` for a test on another renderer than the run's own."""
     return run_dir / (f"test-{renderer}.json" if renderer else "test.json")
 
@@ -55,6 +55,8 @@ def evaluate(
             raise HarnessError(f"--renderer {renderer}: {run_dir} is a state run; renderers draw pixel runs")
         if renderer == config.env.renderer:
             renderer = None  # the run's own renderer: its own test.json
+        elif video:
+            raise HarnessError("--video films the run's own test; leave it out with another --renderer")
         else:
             config = dataclasses.replace(config, env=dataclasses.replace(config.env, renderer=renderer))
     episodes = episodes or config.test_episodes
@@ -72,7 +74,7 @@ def evaluate(
         "paper_score": config.paper_score,
         **({"renderer": config.env.renderer} if config.pixels else {}),
     }
-    write_atomic(test_file(run_dir, renderer), json.dumps(result, indent=1) + "\n")
+    write_atomic(test_path(run_dir, renderer), json.dumps(result, indent=1) + "\n")
     return result
 
 

@@ -49,7 +49,7 @@ EXTRACTORS: dict[str, type[BaseFeaturesExtractor]] = {
     "paper": PaperCNN,
     "nature": NatureCNN,
     "small": SmallCNN,  # a small strided CNN, sized for this CPU
-    "keypoints": KeypointCNN,  # per-frame CNN + spatial soft-argmax: where things are, per frame
+    "keypoints": KeypointCNN,  # CNN over the stacked frames + spatial soft-argmax: where things are
 }
 INITS: tuple[str, ...] = INIT_SCHEMES
 

@@ -131,14 +131,20 @@ def renderers_markdown(found: dict[str, list[RunData]]) -> list[str]:
     for name, runs in found.items():
         for run in runs:
             path = run.run_dir / "test-pygame.json"
+            if not path.is_file():  # never tested on pygame's frames
+                continue
             try:
                 pygame = read_test(path)
-            except (DamagedRun, FileNotFoundError):  # never tested on pygame's frames, or damaged
+            except (DamagedRun, OSError) as error:
+                print(f"warning: {path} left out of the report: {error}", file=sys.stderr)
                 continue
             own, wall = run.test, _final_walls([run])[0]
+            if pygame.get("seeds") != own.get("seeds"):
+                print(f"warning: {path} left out of the report: not the seeds of test.json", file=sys.stderr)
+                continue
             lines.append(
-                f"| {name} | {run.seed} | {own['mean']:.1f} ± {own['std']:.1f} "
-                f"| {pygame['mean']:.1f} ± {pygame['std']:.1f} | {wall / 60:.1f} |"
+                f"| {name} | {run.seed} | {own['mean']:.1f} ± {_fmt(own.get('std'))} "
+                f"| {pygame['mean']:.1f} ± {_fmt(pygame.get('std'))} | {wall / 60:.1f} |"
             )
     if not lines:
         return []

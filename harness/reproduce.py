@@ -19,7 +19,7 @@ from pathlib import Path
 import pandas as pd
 
 from harness.build import check_device
-from harness.config import Experiment, list_experiments, load_experiment
+from harness.config import Experiment, list_experiments, load_experiment, read_run_config
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.pool import Task, run_tasks
 from harness.progress import Budget, MatrixProgress
@@ -45,6 +45,8 @@ class Job:
     device: str = "cpu"
     estimate_s: float = FALLBACK_ESTIMATE_S
     budget: Budget = field(default_factory=lambda: Budget("episodes", 0))
+    # Also test a fast-renderer pixel run on pygame's frames (the matrix's runs; not validation's)
+    other_renderer: bool = False
 
     @property
     def key(self) -> str:
@@ -132,7 +134,19 @@ def matrix(settings: ReproduceSettings) -> list[Job]:
         )
         for seed in range(settings.pixel_seeds if config.pixels else settings.seeds):
             run_dir = settings.runs / name / f"seed-{seed}"
-            jobs.append(Job(name, seed, run_dir, overrides, seed == 0, settings.device, estimate, counted))
+            jobs.append(
+                Job(
+                    name,
+                    seed,
+                    run_dir,
+                    overrides,
+                    seed == 0,
+                    settings.device,
+                    estimate,
+                    counted,
+                    other_renderer=True,
+                )
+            )
     return jobs
 
 
@@ -151,16 +165,18 @@ def estimate_s(job: Job, quick: bool) -> float:
 def run_job(job: Job) -> None:
     """Train (unless finished) and test one run, in a worker process.
 
-    A run on the fast renderer is also tested on pygame's frames (test-pygame.json), first, so that
-    test.json, the finished-run mark, comes last.
+    With ``job.other_renderer``, a run trained on the fast renderer (as its config.yaml says) is also
+    tested on pygame's frames (test-pygame.json), first, so that test.json, the finished-run mark,
+    comes last.
     """
     from harness.evaluate import evaluate
     from harness.train import train
 
-    config = load_experiment(job.experiment, job.overrides)
     if read_status(job.run_dir) != "done":
+        config = load_experiment(job.experiment, job.overrides)
         train(config, job.seed, job.run_dir, progress_bar=False, device=job.device)
-    if config.pixels and config.env.renderer != "pygame":
+    trained, _ = read_run_config(job.run_dir / "config.yaml")
+    if job.other_renderer and trained.pixels and trained.env.renderer != "pygame":
         evaluate(job.run_dir, device=job.device, renderer="pygame")
     evaluate(job.run_dir, video=job.video, device=job.device)
 
@@ -229,7 +245,8 @@ def parser() -> ArgumentParser:
         "--pixel-seeds",
         type=int,
         default=1,
-        help="seeds per pixel experiment (default 1: one cnn-dqn run costs ~30 min on 2 cores)",
+        help="seeds per pixel experiment, cnn-dqn and pixel-ppo (default 1: one cnn-dqn run costs ~46 min of "
+        "one core here)",
     )
     parser.add_argument("--only", nargs="+", default=(), metavar="EXP", help="just these experiments")
     parser.add_argument(

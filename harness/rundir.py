@@ -21,6 +21,7 @@ ARTIFACTS = (
     "videos",
 )
 TENSORBOARD_GLOB = "events.out.tfevents.*"
+TEST_ON_RENDERER_GLOB = "test-*.json"  # harness.evaluate --renderer: the test on another renderer's frames
 
 
 def default_run_dir(experiment: str, seed: int) -> Path:
@@ -76,7 +77,11 @@ def running_elsewhere(run_dir: Path) -> bool:
 def _ours(run_dir: Path) -> list[Path]:
     """The files and folders a run writes, where they exist."""
     names = [run_dir / name for name in (*ARTIFACTS, "status")]
-    return [p for p in names if p.exists()] + sorted(run_dir.glob(TENSORBOARD_GLOB))
+    return (
+        [p for p in names if p.exists()]
+        + sorted(run_dir.glob(TENSORBOARD_GLOB))
+        + sorted(run_dir.glob(TEST_ON_RENDERER_GLOB))
+    )
 
 
 def check_run_dir(run_dir: Path, force: bool = False) -> None:

@@ -7,6 +7,7 @@ then resolves the defaults into a typed :class:`~harness.config.Experiment`.
 from __future__ import annotations
 
 import collections.abc
+import inspect
 import math
 import re
 import types
@@ -51,6 +52,26 @@ def is_number(value: Any) -> TypeGuard[int | float]:
 
 def _names(table: Mapping[str, Any] | tuple[str, ...]) -> str:
     return ", ".join(table)
+
+
+def _check_extractor_kwargs(policy: Mapping[str, Any], source: str) -> None:
+    """policy.extractor_kwargs: only arguments the extractor's constructor takes (SB3 passes the
+    observation space itself), so that a misspelt one is a clear error, not a TypeError in SB3."""
+    if not policy.get("extractor_kwargs"):
+        return
+    name = policy.get("extractor", "flatten")
+    accepted = [
+        p
+        for p in inspect.signature(EXTRACTORS[name].__init__).parameters
+        if p not in ("self", "observation_space")
+    ]
+    unknown = sorted(set(policy["extractor_kwargs"]) - set(accepted))
+    if unknown:
+        takes = ", ".join(accepted) or "no arguments"
+        raise HarnessError(
+            f"{source}: policy.extractor_kwargs: {unknown[0]!r} is not an argument of extractor "
+            f"{name} (it takes {takes})"
+        )
 
 
 def _check(condition: bool, source: str, key: str, allowed: str, value: Any) -> None:
@@ -261,6 +282,7 @@ def check_shape(raw: Mapping[str, Any], source: str) -> None:
         raise HarnessError(
             f"{source}: env.renderer {renderer} draws pixels; it needs env.observation: pixels"
         )
+    _check_extractor_kwargs(raw.get("policy") or {}, source)
     _check(isinstance(raw["algo"], dict), source, "algo", "a mapping", raw["algo"])
     budget = raw["budget"]
     if (budget.get("episodes") is None) == (budget.get("timesteps") is None):

@@ -52,6 +52,11 @@ CASES = [
     ("train", ["dqn-initial", "--set", "algo.learning_rate=abc"], "algo.learning_rate must be"),
     ("train", ["dqn-initial", "--set", "algo.learning_rate=lin_x"], "algo.learning_rate must be"),
     ("train", ["dqn-initial", "--set", "algo.train_freq=abc"], "algo.train_freq must be"),
+    (
+        "train",
+        ["pixel-ppo", "--set", "policy.extractor_kwargs={{keypoint: 3}}"],
+        "not an argument of extractor",
+    ),
     ("train", ["dqn-initial", "--set", "algo.train_freq=[4, 5]"], "algo.train_freq must be"),
     ("train", ["dqn-initial", "--set", "algo.batch_size=0"], "algo.batch_size must be a positive"),
     ("train", ["dqn-initial", "--set", "algo.batch_size=2.5"], "algo.batch_size must be an integer"),

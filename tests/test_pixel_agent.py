@@ -14,7 +14,9 @@ from gymnasium import spaces
 
 from custom_policies import KeypointCNN, SmallCNN
 from harness.config import load_experiment
+from harness.errors import HarnessError
 from harness.evaluate import evaluate
+from harness.pixels import PixelObservation
 from harness.report import report
 from harness.train import train
 
@@ -53,24 +55,36 @@ def test_pixel_extractors_learn_through_every_parameter(extractor):
     assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in cnn.parameters())
 
 
-def test_pixel_agent_tests_the_same_on_the_pygame_renderers_frames(tmp_path):
+def test_pixel_agent_tests_the_same_on_the_pygame_renderers_frames(tmp_path, monkeypatch):
     """A pixel-ppo run trains on the fast renderer; --renderer pygame replays its test on pygame's
-    frames into test-pygame.json and leaves test.json alone. The frames are equal, so the scores are;
-    the report shows both per seed."""
+    frames (PixelObservation draws every one of them) into test-pygame.json and leaves test.json
+    alone. The frames are equal, so the scores are; the report shows both files' means per seed."""
     config = load_experiment("pixel-ppo", ["budget.timesteps=256", "test.episodes=4", "algo.n_steps=16"])
     assert config.env.renderer == "fast"
     run_dir = train(config, 0, tmp_path / "runs" / "pixel-ppo" / "seed-0", progress_bar=False)
     own = evaluate(run_dir)
     before = (run_dir / "test.json").read_bytes()
+    drawn = []
+    observation = PixelObservation.observation
+    monkeypatch.setattr(
+        PixelObservation, "observation", lambda self, o: drawn.append(1) or observation(self, o)
+    )
     pygame = evaluate(run_dir, renderer="pygame")
+    monkeypatch.undo()
+    assert len(drawn) >= sum(own["scores"])  # a pygame frame for every step of every episode
     assert (run_dir / "test.json").read_bytes() == before
     written = json.loads((run_dir / "test-pygame.json").read_text())
     assert written["renderer"] == "pygame" and own["renderer"] == "fast"
     assert written["scores"] == pygame["scores"] == own["scores"] and len(set(own["scores"])) > 1
     assert evaluate(run_dir, renderer="fast")["scores"] == own["scores"]  # its own: test.json again
     assert not (run_dir / "test-fast.json").exists()
+    with pytest.raises(HarnessError, match="--video films the run's own test"):
+        evaluate(run_dir, video=True, renderer="pygame")
+    assert not (run_dir / "videos").exists()
+    (run_dir / "test-pygame.json").write_text(json.dumps({**written, "mean": 123.45, "std": 6.78}))
     report(tmp_path / "runs", tmp_path / "results", warn=False)
     results = (tmp_path / "results" / "RESULTS.md").read_text()
-    mean, std = own["mean"], own["std"]
     assert "## Pixel runs on both renderers" in results
-    assert f"| pixel-ppo | 0 | {mean:.1f} ± {std:.1f} | {mean:.1f} ± {std:.1f} |" in results
+    assert f"| pixel-ppo | 0 | {own['mean']:.1f} ± {own['std']:.1f} | 123.5 ± 6.8 |" in results
+    train(config, 0, run_dir, force=True, progress_bar=False)  # a retrain clears the old model's tests
+    assert not (run_dir / "test-pygame.json").exists() and not (run_dir / "test.json").exists()

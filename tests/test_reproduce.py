@@ -131,6 +131,7 @@ def test_matrix_is_the_grouped_experiments_times_their_seeds(tmp_path):
     assert {groups[name].group for name in ("cnn-dqn-stack", "cnn-ppo")} == {"extra"}  # --only runs them
     assert len(state) == 16
     assert len(jobs) == 16 * 3 + 2 * 2
+    assert all(job.other_renderer for job in jobs)  # the matrix's fast-renderer runs are tested on pygame too
     assert [job.key for job in jobs if job.experiment == "ddqn-v2"] == [f"ddqn-v2/seed-{s}" for s in range(3)]
     assert [job.video for job in jobs if job.experiment == "ddqn-v2"] == [True, False, False]
     assert {job.run_dir for job in jobs if job.experiment == "ppo"} == {
