@@ -91,14 +91,13 @@ class KeypointCNN(BaseFeaturesExtractor):
     """
 
     def __init__(self, observation_space: spaces.Box, keypoints: int = 32, stride: int = 2) -> None:
-        channels, height, width = observation_space.shape
         super().__init__(observation_space, keypoints * 2)
         self.cnn = nn.Sequential(
-            nn.Conv2d(channels, 16, kernel_size=max(3, stride), stride=stride),
+            nn.Conv2d(observation_space.shape[0], 16, kernel_size=max(3, stride), stride=stride),
             nn.ReLU(),
             nn.Conv2d(16, keypoints, kernel_size=3, padding=1),
         )
-        _, rows, cols = output_shape(self.cnn, (channels, height, width))
+        _, rows, cols = output_shape(self.cnn, observation_space.shape)
         self.log_temperature = nn.Parameter(th.zeros(keypoints))
         xs, ys = th.linspace(-1.0, 1.0, cols), th.linspace(-1.0, 1.0, rows)
         grid = th.stack((xs.repeat(rows), ys.repeat_interleave(cols)), 1)

@@ -200,6 +200,13 @@ class Method:
         return {key for key, keyword in POLICY_KEYWORDS.items() if keyword in accepted - RESERVED}
 
 
+def extractor_arguments(name: str) -> tuple[str, ...]:
+    """The arguments ``policy.extractor_kwargs`` may give extractor ``name`` (SB3 passes the
+    observation space itself)."""
+    extractor: type = EXTRACTORS[name]  # hashable as a class, whatever nn.Module's stubs say
+    return tuple(k for k, _ in _signature_defaults(extractor) if k not in ("self", "observation_space"))
+
+
 @functools.cache
 def _signature_defaults(cls: type) -> tuple[tuple[str, Any], ...]:
     """``cls(...)``'s keyword arguments and defaults, following ``**kwargs`` up the class hierarchy

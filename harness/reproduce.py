@@ -175,9 +175,10 @@ def run_job(job: Job) -> None:
     if read_status(job.run_dir) != "done":
         config = load_experiment(job.experiment, job.overrides)
         train(config, job.seed, job.run_dir, progress_bar=False, device=job.device)
-    trained, _ = read_run_config(job.run_dir / "config.yaml")
-    if job.other_renderer and trained.pixels and trained.env.renderer != "pygame":
-        evaluate(job.run_dir, device=job.device, renderer="pygame")
+    if job.other_renderer:
+        trained, _ = read_run_config(job.run_dir / "config.yaml")
+        if trained.pixels and trained.env.renderer != "pygame":
+            evaluate(job.run_dir, device=job.device, renderer="pygame")
     evaluate(job.run_dir, video=job.video, device=job.device)
 
 

@@ -7,7 +7,6 @@ then resolves the defaults into a typed :class:`~harness.config.Experiment`.
 from __future__ import annotations
 
 import collections.abc
-import inspect
 import math
 import re
 import types
@@ -16,7 +15,7 @@ from collections.abc import Callable, Mapping
 from typing import Any, TypeGuard
 
 from harness.errors import HarnessError
-from harness.methods import ACTIVATIONS, EXTRACTORS, INITS, OPTIMIZERS
+from harness.methods import ACTIVATIONS, EXTRACTORS, INITS, OPTIMIZERS, extractor_arguments
 
 SECTIONS = (
     "description",
@@ -60,11 +59,7 @@ def _check_extractor_kwargs(policy: Mapping[str, Any], source: str) -> None:
     if not policy.get("extractor_kwargs"):
         return
     name = policy.get("extractor", "flatten")
-    accepted = [
-        p
-        for p in inspect.signature(EXTRACTORS[name].__init__).parameters
-        if p not in ("self", "observation_space")
-    ]
+    accepted = extractor_arguments(name)
     unknown = sorted(set(policy["extractor_kwargs"]) - set(accepted))
     if unknown:
         takes = ", ".join(accepted) or "no arguments"
