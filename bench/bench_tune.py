@@ -10,14 +10,15 @@ rounds, jobs 2 first in odd ones), and each side's walls and trials are summed o
 study's line also gives the trials' summed time and how busy its workers were: with pruning, two
 workers judge a trial against fewer finished trials than one worker would (the median rule waits for
 its start-up trials, and a trial's peers may still be running), so they can do more work for the
-same count of finished trials. Goals: jobs-2 / jobs-1 trials per hour >= 1.7; unpruned / pruned mean
-trial cost >= 2. Each study process pays its start-up (imports, storage) once, so short pruned
-trials dilute the jobs-2 gain. The machine's own ceiling comes first: the same short training run
-alone, then two copies at once (separate processes, one torch thread each, alternating over rounds);
-2 x alone / pair is the most any two workers can gain here, whatever the harness does. ``--jobs 1``
-gives its one worker both cores' torch threads, so its run alone with two threads is measured too:
-two workers can gain at most 2 x (one thread alone) / pair over it, divided by what the second
-thread buys.
+same count of finished trials; the default pruner counts running trials that reached the step as
+peers (harness.pruning), and ``pruned-completed`` runs Optuna's MedianPruner for comparison.
+Goals: jobs-2 / jobs-1 trials per hour >= 1.7; unpruned / pruned mean trial cost >= 2. Each study
+process pays its start-up (imports, storage) once, so short pruned trials dilute the jobs-2 gain.
+The machine's own ceiling comes first: the same short training run alone, then two copies at once
+(separate processes, one torch thread each, alternating over rounds); 2 x alone / pair is the most
+any two workers can gain here, whatever the harness does. ``--jobs 1`` gives its one worker both
+cores' torch threads, so its run alone with two threads is measured too: two workers can gain at
+most 2 x (one thread alone) / pair over it, divided by what the second thread buys.
 Run: .venv/bin/python bench/bench_tune.py --trials 12 --rounds 2
 """
 
@@ -38,7 +39,9 @@ from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
 
 STUDY = Path(__file__).with_name("bench-study.yaml")
-PRUNERS = {"unpruned": "none", "pruned": "median"}  # the studies each round runs, by --pruner
+# The studies each round runs, by --pruner: the default median rule (running peers counted,
+# harness.pruning), Optuna's own MedianPruner (completed trials only), and none.
+PRUNERS = {"unpruned": "none", "pruned": "median", "pruned-completed": "completed-median"}
 
 
 def _env() -> dict[str, str]:
@@ -139,7 +142,7 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--trials", type=int, default=12, help="trials per study (default 12)")
-    parser.add_argument("--rounds", type=int, default=2, help="rounds of the four studies, sides alternating")
+    parser.add_argument("--rounds", type=int, default=2, help="rounds of the studies, sides alternating")
     parser.add_argument("--no-scaling", action="store_true", help="skip the machine's two-process ceiling")
     parser.add_argument(
         "--kinds",
@@ -166,7 +169,7 @@ def main() -> None:
                 total = totals.setdefault(label, [0.0, 0.0])
                 total[0], total[1] = total[0] + wall, total[1] + finished
                 print(
-                    f"round {round_index} {label:<16} {finished} trials ({pruned} pruned) in {wall:6.1f} s: "
+                    f"round {round_index} {label:<26} {finished} trials ({pruned} pruned) in {wall:6.1f} s: "
                     f"{3600 * finished / wall:6.1f} trials/hour, {wall / finished:5.1f} s/trial; "
                     f"trials' summed time {work:6.1f} s, busy {work / (jobs * wall):.0%} of {jobs} worker(s)",
                     flush=True,
@@ -178,7 +181,7 @@ def main() -> None:
             f"trials/hour jobs 2 / jobs 1 ({kind}, {args.rounds} rounds): "
             f"{rate[f'jobs 2, {kind}'] / rate[f'jobs 1, {kind}']:.2f} (goal >= 1.7)"
         )
-    if len(args.kinds) == 2:
+    if {"unpruned", "pruned"} <= set(args.kinds):
         saving = cost["jobs 1, unpruned"] / cost["jobs 1, pruned"]
         print(f"mean trial cost unpruned / pruned (jobs 1): {saving:.2f} (goal >= 2)")
 

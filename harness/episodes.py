@@ -16,6 +16,9 @@ from harness.envs import frame_stack, make_env
 
 TEST_SEED_BASE = 1_000_000  # final test episodes (harness.evaluate)
 EVAL_SEED_BASE = 2_000_000  # periodic evaluations during training and tuning, disjoint from the test's
+# A trial's score of the policy its run ends with (harness.study, objective: final): disjoint from the
+# periodic evaluations that chose that policy (keep_best) and from the test's.
+SELECTION_SEED_BASE = 3_000_000
 MAX_TRAIN_SEED = TEST_SEED_BASE - 1
 # Training seeds (torch, env) of tuning: trials and the validation stage, disjoint from each other and
 # from the seeds `make reproduce` trains (0 .. --seeds - 1).

@@ -29,6 +29,16 @@ Pruning acts on every seed: at evaluation j of seed i the trial reports the aggr
 finished seeds' values and seed i's running mean, at step i * n_evals + j, so the median rule
 compares trials at the same point of the same schedule.
 
+``trial.objective`` says what a seed's value is:
+
+- ``schedule`` (the default): the mean over the evaluation schedule, as above. It rewards climbing
+  fast, which says little about whether the policy a run ends with solves new seeds.
+- ``final``: the mean score of the policy the run ends with (the stop's, or with ``keep_best`` the
+  best-evaluated one) over ``trial.final_episodes`` greedy episodes (default 50) on selection seeds
+  (SELECTION_SEED_BASE + 0, 1, ...): disjoint from the periodic evaluations that chose that policy,
+  so the choice is not scored on the episodes it was made on, and from the test's. This is what a
+  tuned row's bar asks of each seed, on half the test's episodes.
+
 ``trial.test`` (optional) is merged into the experiment's ``test`` section, e.g. ``{batch: 10}``:
 the periodic evaluations then play their episodes side by side (harness.episodes), a speed
 setting that the tuned row and its best.yaml carry on.
@@ -46,7 +56,7 @@ import torch as th
 
 from harness.budget import PeriodicEval
 from harness.config import Experiment, find_yaml, load_raw, set_key, validate
-from harness.episodes import TRIAL_SEED_BASE
+from harness.episodes import SELECTION_SEED_BASE, TRIAL_SEED_BASE, held_out_seeds, run_episodes
 from harness.errors import HarnessError
 from harness.methods import METHODS, get_method
 from harness.schema import is_number
@@ -55,6 +65,7 @@ from harness.yamlio import read_mapping
 STUDIES_DIR = Path(__file__).resolve().parent.parent / "studies"
 PARAM_TYPES = ("float", "int", "categorical")
 AGGREGATES = ("worst", "mean", "mean_minus_std")
+OBJECTIVES = ("schedule", "final")
 
 
 @dataclass(frozen=True)
@@ -71,6 +82,8 @@ class StudyDef:
     aggregate: str = "worst"
     zoo: str | None = None  # the zoo row the tuned row is compared with (its baselines, the report)
     test: dict[str, Any] | None = None  # trial.test: merged into the experiment's test section
+    objective: str = "schedule"  # a seed's value: the schedule's mean, or the final policy's score
+    final_episodes: int = 50  # episodes of the final policy's score (objective: final)
 
     @property
     def n_evals(self) -> int:
@@ -123,7 +136,17 @@ def load_study(method: str) -> StudyDef:
     for key in ("eval_every", "eval_episodes"):
         if not isinstance(trial.get(key), int) or trial[key] <= 0:
             raise HarnessError(f"{source}: trial.{key} must be a positive integer, got {trial.get(key)!r}")
-    unknown = set(trial) - {"budget", "eval_every", "eval_episodes", "seeds", "aggregate", "test"}
+    keys = {
+        "budget",
+        "eval_every",
+        "eval_episodes",
+        "seeds",
+        "aggregate",
+        "test",
+        "objective",
+        "final_episodes",
+    }
+    unknown = set(trial) - keys
     if unknown:
         raise HarnessError(f"{source}: unknown key trial.{sorted(unknown)[0]}")
     seeds, how = trial.get("seeds", 1), trial.get("aggregate", "worst")
@@ -131,6 +154,15 @@ def load_study(method: str) -> StudyDef:
         raise HarnessError(f"{source}: trial.seeds must be a positive integer, got {seeds!r}")
     if how not in AGGREGATES:
         raise HarnessError(f"{source}: trial.aggregate must be one of {', '.join(AGGREGATES)}, got {how!r}")
+    objective, final_episodes = trial.get("objective", "schedule"), trial.get("final_episodes", 50)
+    if objective not in OBJECTIVES:
+        raise HarnessError(
+            f"{source}: trial.objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}"
+        )
+    if not isinstance(final_episodes, int) or isinstance(final_episodes, bool) or final_episodes < 1:
+        raise HarnessError(
+            f"{source}: trial.final_episodes must be a positive integer, got {final_episodes!r}"
+        )
     if not isinstance(trial.get("test", {}), dict):
         raise HarnessError(f"{source}: trial.test must be a mapping of test keys, e.g. {{batch: 10}}")
     if not isinstance(data["space"], dict) or not data["space"]:
@@ -150,6 +182,8 @@ def load_study(method: str) -> StudyDef:
         how,
         data.get("zoo"),
         trial.get("test"),
+        objective,
+        final_episodes,
     )
     if study.zoo is not None:
         load_raw(study.zoo)  # an unknown experiment name fails here, naming it
@@ -250,6 +284,11 @@ def objective_value(results: list[dict[str, float]], n_evals: int) -> float:
     if not means:
         return 0.0
     return sum(means + [means[-1]] * (n_evals - len(means))) / n_evals
+
+
+def final_score(model: Any, config: Experiment, episodes: int) -> float:
+    """The mean greedy score of ``model`` over ``episodes`` episodes on the selection seeds."""
+    return float(np.mean(run_episodes(model, config, held_out_seeds(episodes, SELECTION_SEED_BASE))))
 
 
 def aggregate(values: list[float], how: str) -> float:
@@ -360,6 +399,9 @@ def run_trial(study: StudyDef, trial: optuna.Trial, trials_dir: Path, seeds: lis
         if guard.reason:
             trial.set_user_attr("reason", guard.reason)
             raise optuna.TrialPruned(guard.reason)
-        values.append(objective_value(evaluation.results, study.n_evals))
+        if study.objective == "final":
+            values.append(final_score(evaluation.model, config, study.final_episodes))
+        else:
+            values.append(objective_value(evaluation.results, study.n_evals))
         trial.set_user_attr("seed_values", [round(value, 3) for value in values])
     return aggregate(values, study.aggregate)

@@ -27,6 +27,7 @@ from tqdm.auto import tqdm
 from harness.config import load_raw, validate
 from harness.errors import ArgumentParser, HarnessError, run_cli
 from harness.pool import Event, Task, can_fork, run_tasks, threads_per_worker
+from harness.pruning import PeerMedianPruner
 from harness.rundir import RUNS_DIR
 from harness.storage import is_journal, open_storage, redact, settle_running
 from harness.study import STUDIES_DIR, StudyDef, load_study, run_trial, space_params, trial_seeds
@@ -118,16 +119,31 @@ class _InterruptedTrialLine(logging.Filter):
 _INTERRUPTED_TRIAL_LINE = _InterruptedTrialLine()  # one instance: addFilter keeps it once per process
 
 
+PRUNERS = {
+    "median": "the median rule over completed trials and running ones at the same step (default: "
+    "with one worker exactly Optuna's MedianPruner; harness.pruning)",
+    "completed-median": "Optuna's MedianPruner as is: completed trials only",
+    "none": "no pruning",
+}
+
+
+def make_pruner(name: str, options: dict[str, int]) -> optuna.pruners.BasePruner:
+    """The pruner ``--pruner name`` picks, with the study file's ``pruner:`` options (n_startup_trials
+    5 and n_warmup_steps 2 unless it says otherwise)."""
+    kwargs = {"n_startup_trials": 5, "n_warmup_steps": 2, **options}
+    if name == "median":
+        return PeerMedianPruner(**kwargs)
+    if name == "completed-median":
+        return optuna.pruners.MedianPruner(**kwargs)
+    return optuna.pruners.NopPruner()
+
+
 def worker(settings: TuneSettings, index: int) -> None:
     """One optimisation loop against the shared storage (a process of its own when --jobs > 1)."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     logging.getLogger("optuna.study._optimize").addFilter(_INTERRUPTED_TRIAL_LINE)
     study_def = load_study(settings.method)
-    pruner: optuna.pruners.BasePruner = (
-        optuna.pruners.MedianPruner(**{"n_startup_trials": 5, "n_warmup_steps": 2, **study_def.pruner})
-        if settings.pruner == "median"
-        else optuna.pruners.NopPruner()
-    )
+    pruner = make_pruner(settings.pruner, study_def.pruner)
     study = optuna.create_study(
         study_name=settings.name,
         storage=settings.storage_handle(),
@@ -294,9 +310,9 @@ def parser() -> ArgumentParser:
     parser.add_argument("--grace", type=int, default=30, help="RDB grace period before a silent trial fails")
     parser.add_argument(
         "--pruner",
-        choices=("median", "none"),
+        choices=tuple(PRUNERS),
         default="median",
-        help="median: MedianPruner on the periodic evaluations (default); none: no pruning",
+        help="; ".join(f"{name}: {what}" for name, what in PRUNERS.items()),
     )
     parser.add_argument("--no-progress", dest="progress", action="store_false", help="hide the progress bar")
     parser.add_argument(

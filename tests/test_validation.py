@@ -15,7 +15,7 @@ import pytest
 from optuna.trial import TrialState
 
 from harness.config import load_experiment
-from harness.episodes import TEST_SEED_BASE, held_out_seeds
+from harness.episodes import EVAL_SEED_BASE, SELECTION_SEED_BASE, TEST_SEED_BASE, held_out_seeds, run_episodes
 from harness.errors import HarnessError
 from harness.rundata import read_test
 from harness.study import aggregate, load_study, run_trial, trial_seeds
@@ -87,6 +87,59 @@ def test_a_multi_seed_trial_reports_over_every_seed_and_keeps_each_value(tmp_pat
     assert sorted(trial.intermediate_values) == list(range(1, 2 * study_def.n_evals + 1))
     for seed in seeds:
         assert read_mapping(tmp_path / f"trial-0/seed-{seed}/config.yaml")["seed"] == seed
+
+
+def test_the_final_objective_scores_the_policy_a_run_ends_with_on_the_selection_seeds(tmp_path):
+    """objective: final: each seed's value is its saved model's mean over final_episodes greedy
+    episodes on seeds disjoint from the periodic evaluations' and the test's."""
+    from dataclasses import replace
+
+    from harness.safe_load import load_model
+    from harness.study import build_config
+
+    study_def = replace(load_study(TINY), objective="final", final_episodes=4)
+    params = {
+        "algo.learning_rate": 1e-3,
+        "algo.learning_starts": 100,
+        "policy.net_arch": "16",
+        "optimizer": "adam",
+    }
+    study = optuna.create_study(direction="maximize", pruner=optuna.pruners.NopPruner())
+    study.enqueue_trial(params)
+    seeds = trial_seeds(2)
+    study.optimize(lambda trial: run_trial(study_def, trial, tmp_path, seeds), n_trials=1)
+    trial = study.trials[0]
+    assert trial.state == TrialState.COMPLETE
+    config = build_config(study_def, trial.params)
+    selection = held_out_seeds(4, SELECTION_SEED_BASE)
+    rescored = []
+    for seed in seeds:
+        model = load_model(config, tmp_path / f"trial-0/seed-{seed}/model.zip")
+        scores = run_episodes(model, config, selection)
+        rescored.append(sum(scores) / len(scores))
+    assert trial.user_attrs["seed_values"] == pytest.approx(rescored, abs=1e-3)
+    assert trial.value == pytest.approx(min(rescored), abs=1e-3)
+    assert (
+        not set(selection) & set(held_out_seeds(1000, EVAL_SEED_BASE))
+        and min(selection) > TEST_SEED_BASE + 10**5
+    )
+
+
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [
+        ("objective: best", "trial.objective must be one of schedule, final"),
+        ("final_episodes: 0", "final_episodes"),
+    ],
+)
+def test_a_bad_objective_fails_naming_it(tmp_path, line, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(
+        "method: ddqn\nbase: ddqn-initial\ntrial: {budget: {timesteps: 1000}, eval_every: 100, "
+        f"eval_episodes: 2, {line}}}\nspace:\n  algo.gamma: {{type: float, low: 0.9, high: 0.99}}\n"
+    )
+    with pytest.raises(HarnessError, match=message):
+        load_study(str(path))
 
 
 def test_validation_stage_trains_the_top_trials_on_fresh_seeds_and_writes_best_yaml(tmp_path, monkeypatch):
