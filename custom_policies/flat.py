@@ -8,6 +8,7 @@ the update is a single call over the whole group, with the same per-element arit
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Sequence
 from itertools import chain
 from typing import Any
@@ -88,9 +89,36 @@ class FlatViews:
         return kinds
 
 
+def without_dynamo(name: str) -> Callable[..., Any]:
+    """``torch.optim.Optimizer.<name>`` without the lazy ``torch._disable_dynamo`` wrapper torch puts
+    on it (``add_param_group``, ``zero_grad``, ``state_dict``, ``load_state_dict``).
+
+    That wrapper imports ``torch._dynamo`` at its first call, 1.4 s of a process's start on this
+    project's CPUs (more under load), for an algorithm that never compiles, and then runs every call
+    inside a Dynamo-disabled frame. Outside compilation the method underneath does the same work.
+    While Dynamo is tracing (it is imported then) the wrapped method is called, as torch intends.
+    """
+    wrapped = getattr(th.optim.Optimizer, name)
+    plain = getattr(wrapped, "__wrapped__", wrapped)
+
+    def method(self: th.optim.Optimizer, *args: Any, **kwargs: Any) -> Any:
+        if "torch._dynamo" in sys.modules and th.compiler.is_compiling():
+            return wrapped(self, *args, **kwargs)
+        return plain(self, *args, **kwargs)
+
+    method.__name__, method.__doc__ = name, plain.__doc__
+    return method
+
+
 class FlatStep:
     """Mixin for a torch optimizer with an ``update()`` of its own: ``step`` runs the closure, then
-    ``update()``, where ``_plain()`` says the group options allow it, and torch's step otherwise."""
+    ``update()``, where ``_plain()`` says the group options allow it, and torch's step otherwise.
+    The optimizer's bookkeeping methods skip torch's lazy Dynamo import (:func:`without_dynamo`)."""
+
+    add_param_group = without_dynamo("add_param_group")
+    zero_grad = without_dynamo("zero_grad")
+    state_dict = without_dynamo("state_dict")
+    load_state_dict = without_dynamo("load_state_dict")
 
     def _plain(self) -> bool:
         raise NotImplementedError

@@ -367,3 +367,56 @@ def test_denormals_are_flushed_only_with_one_torch_thread():
         assert float(denormal * 1.0) != 0.0
     finally:
         th.set_num_threads(threads)
+
+
+def test_the_harness_algorithms_train_and_save_without_importing_dynamo(tmp_path):
+    """torch wraps Optimizer.add_param_group, zero_grad and state_dict in a lazy torch._dynamo import
+    (1.4 s of a process's start); the flat optimizers skip it, so PaperPPO and PaperDQN runs, saved
+    and reloaded, never import it. SB3's own torch Adam still does (the check sees that)."""
+    script = textwrap.dedent(
+        f"""
+        import sys
+        from pathlib import Path
+        from harness.config import load_experiment
+        from harness.safe_load import load_model
+        from harness.train import train
+        for name, steps in (("ppo", 800), ("ddqn-initial", 600), ("dqn-v2", 600)):
+            config = load_experiment(name, [f"budget.timesteps={{steps}}", "budget.episodes=null"])
+            run = train(config, 0, Path({str(tmp_path)!r}) / name, progress_bar=False)
+            load_model(config, run / "model.zip")
+            assert "torch._dynamo" not in sys.modules, name
+        import torch
+        torch.optim.Adam([torch.zeros(1, requires_grad=True)])
+        assert "torch._dynamo" in sys.modules
+        print("ok")
+        """
+    )
+    env = {**os.environ, "SDL_VIDEODRIVER": "dummy"}
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, env=env, check=False
+    )
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
+
+
+def test_optimizer_bookkeeping_without_dynamo_is_torchs():
+    """FlatAdam's zero_grad, state_dict and load_state_dict (torch's methods without the Dynamo
+    wrapper) leave the same state as torch's Adam's."""
+    th.manual_seed(0)
+    params = [th.randn(5, 3, requires_grad=True), th.randn(3, requires_grad=True)]
+    twins = [p.detach().clone().requires_grad_(True) for p in params]
+    ours, torchs = FlatAdam(params, lr=1e-2), th.optim.Adam(twins, lr=1e-2)
+    for _ in range(3):
+        for group in (params, twins):
+            sum((p**2).sum() for p in group).backward()
+        ours.step()
+        torchs.step()
+        ours.zero_grad(set_to_none=False)
+        torchs.zero_grad(set_to_none=False)
+    assert all(p.grad is not None and not p.grad.any() for p in params)
+    mine, theirs = ours.state_dict(), torchs.state_dict()
+    assert mine["param_groups"] == theirs["param_groups"]
+    for key in theirs["state"]:
+        for name, value in theirs["state"][key].items():
+            assert th.equal(mine["state"][key][name], value)
+    ours.load_state_dict(theirs)
+    assert th.equal(ours.state[params[0]]["exp_avg"], torchs.state[twins[0]]["exp_avg"])

@@ -63,6 +63,11 @@ class PaperPPO(PPO):
         )
 
     def _setup_model(self) -> None:
+        # The flat optimizer from the start (as PaperDQN): SB3's policy builds one over every
+        # parameter, which the actor's and critic's own replace below.
+        self.policy_kwargs["optimizer_class"] = flat_counterpart(
+            self.policy_kwargs.get("optimizer_class", th.optim.Adam)
+        )
         super()._setup_model()
         policy = self.policy
         assert isinstance(policy, PaperActorCriticPolicy), "PaperPPO needs a PaperActorCriticPolicy"
