@@ -35,14 +35,20 @@ class PaperActorCriticPolicy(SkipsRedundantModeSwitch, ActorCriticPolicy):
         for module in (self.mlp_extractor, self.action_net, self.value_net):
             init_weights(module, init)
 
-    def forward(self, obs: th.Tensor, deterministic: bool = False) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
-        """SB3's forward (what collect_rollouts calls at every env step); a plain MLP actor-critic
-        over a flat observation with discrete actions takes :class:`LeanActorCritic`'s path."""
+    def lean(self) -> LeanActorCritic | None:
+        """The module-free path (:class:`LeanActorCritic`) for a plain MLP actor-critic over a flat
+        observation with discrete actions, or None; decided at the first call."""
         if self._lean is False:
             self._lean = LeanActorCritic.of(self)
-        if self._lean is None:
+        return self._lean
+
+    def forward(self, obs: th.Tensor, deterministic: bool = False) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+        """SB3's forward (what collect_rollouts calls at every env step), on :meth:`lean`'s path
+        where there is one."""
+        lean = self.lean()
+        if lean is None:
             return super().forward(obs, deterministic)
-        return self._lean(obs, deterministic)
+        return lean(obs, deterministic)
 
     def actor_parameters(self) -> list[nn.Parameter]:
         """Parameters of the policy branch: features extractor, policy MLP and logits layer."""
@@ -88,9 +94,10 @@ class LeanActorCritic:
     The same calls, in the same order: ``obs.float()`` and a flatten (``preprocess_obs`` and
     ``FlattenExtractor`` of a Box observation), F.linear's ``addmm`` and the activations, then
     torch's ``Categorical(logits=...)`` arithmetic: logits normalised by their logsumexp, a softmax,
-    one ``multinomial`` draw a row (the same random numbers), the log-probability gathered from the
-    normalised logits. So actions, values and log-probabilities are SB3's bit for bit (tested), at
-    a fraction of the cost of some twenty module calls and a distribution object per env step.
+    one draw a row as ``multinomial`` makes it (the same random numbers and arithmetic), the
+    log-probability gathered from the normalised logits. So actions, values and log-probabilities
+    are SB3's bit for bit (tested), at a fraction of the cost of some twenty module calls and a
+    distribution object per env step.
     """
 
     def __init__(self, actor: Layers, critic: Layers, policy: ActorCriticPolicy) -> None:
@@ -125,6 +132,17 @@ class LeanActorCritic:
     def _linear(linear: nn.Linear, x: th.Tensor) -> th.Tensor:
         return th.addmm(linear.bias, x, linear.weight.t())
 
+    def values(self, obs: th.Tensor) -> th.Tensor:
+        """``predict_values(obs)``: the same calls (and autograd graph) without module dispatch."""
+        return self._linear(self.value_net, self._run(self.critic, obs.float().flatten(1)))
+
+    def log_prob(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """``get_distribution(obs).log_prob(actions)`` for discrete actions of shape (batch,): the
+        same calls (and autograd graph) without module dispatch or a distribution object."""
+        raw = self._linear(self.action_net, self._run(self.actor, obs.float().flatten(1)))
+        logits = raw - raw.logsumexp(dim=-1, keepdim=True)
+        return logits.gather(-1, actions.long().unsqueeze(-1)).squeeze(-1)
+
     def __call__(self, obs: th.Tensor, deterministic: bool) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
         features = obs.float().flatten(1)
         values = self._linear(self.value_net, self._run(self.critic, features))
@@ -134,6 +152,11 @@ class LeanActorCritic:
         if deterministic:
             actions = th.argmax(probs, dim=1)
         else:
-            actions = th.multinomial(probs.reshape(-1, probs.shape[-1]), 1, True).T.reshape(probs.shape[:-1])
+            # torch.multinomial's own path for one draw a row, without its checks (two host syncs):
+            # argmax of p / q, q ~ Exp(1) from the same generator. NaN logits, which its check would
+            # refuse, are refused once a rollout instead (PaperPPO.train).
+            rows = probs.reshape(-1, probs.shape[-1])
+            noise = th.empty_like(rows).exponential_(1)
+            actions = th.div(rows, noise, out=noise).argmax(-1, keepdim=True).T.reshape(probs.shape[:-1])
         log_prob = logits.gather(-1, actions.long().unsqueeze(-1)).squeeze(-1)  # Categorical.log_prob
         return actions.reshape((-1, *self.action_shape)), values, log_prob

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numpy as np
@@ -116,6 +118,8 @@ class PaperPPO(PPO):
         clip_range = schedule(self._current_progress_remaining)
         data = next(self.rollout_buffer.get(batch_size=None))
         obs, old_log_prob = data.observations, data.old_log_prob
+        if not bool(th.isfinite(old_log_prob).all()):  # the check the lean rollout draw leaves out
+            raise RuntimeError("probability tensor contains either `inf`, `nan` or element < 0")
         actions = (
             data.actions.long().flatten() if isinstance(self.action_space, spaces.Discrete) else data.actions
         )
@@ -129,7 +133,23 @@ class PaperPPO(PPO):
         policy_losses: list[float] = []
         value_losses: list[float] = []
         approx_kl, actor_runs = 0.0, self.n_epochs > 0
-        log_prob = self.policy.get_distribution(obs).log_prob(actions)
+        policy = self.policy
+        assert isinstance(policy, PaperActorCriticPolicy), "checked in _setup_model"
+        lean = policy.lean() if isinstance(self.action_space, spaces.Discrete) else None
+        log_probs: Callable[[], th.Tensor]
+        values: Callable[[], th.Tensor]
+        if lean is not None:  # the same calls without module dispatch (LeanActorCritic)
+            log_probs, values = (
+                functools.partial(lean.log_prob, obs, actions),
+                functools.partial(lean.values, obs),
+            )
+        else:
+
+            def log_probs() -> th.Tensor:
+                return self.policy.get_distribution(obs).log_prob(actions)
+
+            values = functools.partial(self.policy.predict_values, obs)
+        log_prob = log_probs()
         for iteration in range(max(self.n_epochs, self.vf_n_epochs)):
             actor_runs = actor_runs and iteration < self.n_epochs
             critic_runs = iteration < self.vf_n_epochs
@@ -140,13 +160,13 @@ class PaperPPO(PPO):
                 losses.append(self._actor_loss(log_prob, advantages, old_log_prob, clip_range))
                 self.policy.optimizer.zero_grad(set_to_none=False)
             if critic_runs:
-                losses.append(F.mse_loss(self.policy.predict_values(obs).flatten(), data.returns))
+                losses.append(F.mse_loss(values().flatten(), data.returns))
                 self.critic_optimizer.zero_grad(set_to_none=False)
             sum(losses[1:], losses[0]).backward()  # one backward pass for both losses
             if actor_runs:
                 actor_step()
                 policy_losses.append(losses[0].item())
-                log_prob = self.policy.get_distribution(obs).log_prob(actions)  # after the step
+                log_prob = log_probs()  # after the step
                 approx_kl = (old_log_prob - log_prob.detach()).mean().item()
                 if self.target_kl is not None and approx_kl > 1.5 * self.target_kl:
                     actor_runs = False
