@@ -420,3 +420,26 @@ def test_optimizer_bookkeeping_without_dynamo_is_torchs():
             assert th.equal(mine["state"][key][name], value)
     ours.load_state_dict(theirs)
     assert th.equal(ours.state[params[0]]["exp_avg"], torchs.state[twins[0]]["exp_avg"])
+
+
+@pytest.mark.parametrize(
+    "overrides", [(), ("policy.activation=relu",), ("policy.net_arch={pi: [8], vf: [32, 16, 8]}",)]
+)
+def test_ppo_critics_written_out_gradients_are_autogradss_bit_for_bit(overrides):
+    """LeanActorCritic.value_loss_and_grad: the loss and every critic gradient equal autograd's
+    through SB3's predict_values, for tanh and ReLU critics of any depth."""
+    policy = build("ppo", *overrides).policy
+    lean = policy.lean()
+    assert isinstance(lean, LeanActorCritic) and lean.critic_activation in ("tanh", "relu")
+    rng = np.random.default_rng(2)
+    obs = th.as_tensor(rng.normal(size=(400, 4)).astype(np.float32))
+    returns = th.as_tensor(rng.normal(scale=30.0, size=400).astype(np.float32))
+    critic = policy.critic_parameters()
+    expected = th.nn.functional.mse_loss(policy.predict_values(obs).flatten(), returns)
+    expected.backward()
+    autograds = [p.grad.clone() for p in critic]
+    for p in critic:
+        p.grad.fill_(7.0)  # overwritten, not accumulated
+    loss = lean.value_loss_and_grad(obs, returns)
+    assert th.equal(loss, expected.detach())
+    assert all(th.equal(p.grad, g) for p, g in zip(critic, autograds, strict=True))

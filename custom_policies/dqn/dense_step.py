@@ -2,11 +2,11 @@
 
 For the paper's 4-512-256-64-2 network at batch 32 a gradient step is a few dozen small kernels;
 autograd's graph building and engine cost about as much as the matrix products. Here the forward
-pass of the batch of s keeps each layer's output, and the backward pass calls the kernels autograd's
-own backward formulas call (``mse_loss_backward``, the addmm backward's two products and bias sum,
-``threshold_backward`` for ReLU), in the same order and with the same operand layouts, so the
-gradients are autograd's bit for bit (tested on every loss and target mode). Anything this does not
-cover (dueling heads, other activations, convolutions, SB3's own Q-network) goes through autograd.
+pass of the batch of s keeps each layer's input, the loss's gradient is autograd's own formula
+(``mse_loss_backward`` and the like), and :func:`~custom_policies.dense.dense_backward` runs the
+network's backward, so the gradients are autograd's bit for bit (tested on every loss and target
+mode). Anything this does not cover (dueling heads, other activations, convolutions, SB3's own
+Q-network) goes through autograd.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import torch as th
 import torch.nn.functional as F
 from torch import nn
 
+from custom_policies.dense import dense_backward
 from custom_policies.dqn.policies import dense_values
 
 
@@ -35,26 +36,9 @@ class DenseGradient:
         return dense_values(self.layers, obs, inputs), inputs
 
     def backward(self, grad: th.Tensor, inputs: list[th.Tensor]) -> None:
-        """Write each parameter's gradient of the loss whose gradient with respect to Q is ``grad``.
-
-        ``grad`` may cover the first rows of the batch :meth:`forward` saw (the batch of s, where s'
-        went through the same pass): only those rows' inputs enter the products. Each gradient is
-        written into the parameter's ``.grad`` in place (``out=``), with no temporary and no copy;
-        the weight's as ``grad.t().mm(input)``, which is autograd's ``(input.t().mm(grad)).t()``
-        bit for bit (the same sums over the batch, tested), laid out as the weight is.
-        """
-        rows = len(grad)
-        for index in range(len(self.layers) - 1, -1, -1):
-            layer = self.layers[index]
-            layer_input = inputs[index][:rows]
-            for param in (layer.weight, layer.bias):
-                if param.grad is None:
-                    param.grad = th.empty_like(param)
-            th.mm(grad.t(), layer_input, out=layer.weight.grad)  # AddmmBackward0: mat1.t().mm(grad), .t()
-            th.sum(grad, 0, out=layer.bias.grad)
-            if index > 0:
-                grad = grad.mm(layer.weight)  # AddmmBackward0: grad.mm(mat2.t()), mat2 = weight.t()
-                grad = th.ops.aten.threshold_backward(grad, layer_input, 0)  # ReLU's backward
+        """Write each parameter's gradient of the loss whose gradient with respect to Q is ``grad``
+        (:func:`~custom_policies.dense.dense_backward`; ``grad`` may cover the first rows only)."""
+        dense_backward(self.layers, grad, inputs, "relu")
 
 
 def loss_and_grad(

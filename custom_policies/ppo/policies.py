@@ -12,6 +12,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from torch import nn
 
+from custom_policies.dense import dense_backward
 from custom_policies.initializers import init_weights
 from custom_policies.lean import SkipsRedundantModeSwitch, UncheckedCategoricalDistribution
 
@@ -72,6 +73,7 @@ class PaperActorCriticPolicy(SkipsRedundantModeSwitch, ActorCriticPolicy):
 
 
 ACTIVATIONS = {nn.Tanh: th.tanh, nn.ReLU: th.relu}
+ACTIVATION_NAMES = {th.tanh: "tanh", th.relu: "relu"}  # dense_backward's names
 
 
 Layers = list[tuple[nn.Linear, Any]]  # (Linear, its activation function)
@@ -105,6 +107,9 @@ class LeanActorCritic:
         assert isinstance(policy.action_net, nn.Linear), "checked by of()"
         self.action_net, self.value_net = policy.action_net, policy.value_net
         self.action_shape: tuple[int, ...] = policy.action_space.shape or ()
+        kinds = {ACTIVATION_NAMES[activation] for _, activation in critic}
+        # The critic's written-out backward (value_loss_and_grad): one kind of activation throughout.
+        self.critic_activation = kinds.pop() if len(kinds) == 1 else None
 
     @classmethod
     def of(cls, policy: ActorCriticPolicy) -> LeanActorCritic | None:
@@ -135,6 +140,26 @@ class LeanActorCritic:
     def values(self, obs: th.Tensor) -> th.Tensor:
         """``predict_values(obs)``: the same calls (and autograd graph) without module dispatch."""
         return self._linear(self.value_net, self._run(self.critic, obs.float().flatten(1)))
+
+    @th.no_grad()
+    def value_loss_and_grad(self, obs: th.Tensor, returns: th.Tensor) -> th.Tensor:
+        """``F.mse_loss(values(obs).flatten(), returns)``, with the critic's gradients of it written
+        into its parameters' ``.grad`` (overwritten, not accumulated) as autograd computes them, bit
+        for bit (:func:`~custom_policies.dense.dense_backward`, tested), but with no graph.
+        Needs :attr:`critic_activation`."""
+        assert self.critic_activation is not None, "one kind of activation in the critic"
+        inputs: list[th.Tensor] = []
+        out = obs.float().flatten(1)
+        for linear, activation in self.critic:
+            inputs.append(out)
+            out = activation(th.addmm(linear.bias, out, linear.weight.t()))
+        inputs.append(out)
+        values = self._linear(self.value_net, out).flatten()
+        loss = F.mse_loss(values, returns)
+        grad = th.ops.aten.mse_loss_backward(th.ones_like(loss), values, returns, 1)  # MseLossBackward0
+        layers = [linear for linear, _ in self.critic] + [self.value_net]
+        dense_backward(layers, grad.view(-1, 1), inputs, self.critic_activation)  # flatten's ViewBackward0
+        return loss
 
     def log_prob(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
         """``get_distribution(obs).log_prob(actions)`` for discrete actions of shape (batch,): the

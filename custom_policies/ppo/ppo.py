@@ -110,6 +110,9 @@ class PaperPPO(PPO):
         backward pass of the sum of their losses (each parameter's gradient comes from its own
         loss alone). The log-probabilities computed after an actor step give both that step's
         approx KL and the next iteration's loss, so the actor network runs once per iteration.
+        On the lean path (:meth:`PaperActorCriticPolicy.lean`) the critic's gradients are written
+        out (:meth:`LeanActorCritic.value_loss_and_grad`, autograd's kernels, the same bits) and
+        only the actor's loss goes through autograd.
         """
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
@@ -149,6 +152,7 @@ class PaperPPO(PPO):
                 return self.policy.get_distribution(obs).log_prob(actions)
 
             values = functools.partial(self.policy.predict_values, obs)
+        dense_critic = lean is not None and lean.critic_activation is not None
         log_prob = log_probs()
         for iteration in range(max(self.n_epochs, self.vf_n_epochs)):
             actor_runs = actor_runs and iteration < self.n_epochs
@@ -159,10 +163,15 @@ class PaperPPO(PPO):
             if actor_runs:
                 losses.append(self._actor_loss(log_prob, advantages, old_log_prob, clip_range))
                 self.policy.optimizer.zero_grad(set_to_none=False)
-            if critic_runs:
+            if critic_runs and dense_critic:  # the critic's gradients written out, no graph
+                assert lean is not None
+                losses.append(lean.value_loss_and_grad(obs, data.returns))
+            elif critic_runs:
                 losses.append(F.mse_loss(values().flatten(), data.returns))
                 self.critic_optimizer.zero_grad(set_to_none=False)
-            sum(losses[1:], losses[0]).backward()  # one backward pass for both losses
+            graphed = losses[: len(losses) - int(critic_runs and dense_critic)]
+            if graphed:
+                sum(graphed[1:], graphed[0]).backward()  # one backward pass for the losses with graphs
             if actor_runs:
                 actor_step()
                 policy_losses.append(losses[0].item())

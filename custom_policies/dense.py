@@ -1,0 +1,52 @@
+"""The backward pass of a dense network, written out: autograd's kernels without its engine.
+
+For the paper's small networks a gradient step is a few dozen small kernels, and autograd's graph
+building and engine cost about as much as the matrix products. :func:`dense_backward` calls the
+kernels autograd's own backward formulas call (the addmm backward's two products and bias sum, then
+``threshold_backward`` for ReLU or ``tanh_backward`` for tanh, both on the activation's output), in
+the same order and with the same operand layouts, so the gradients are autograd's bit for bit
+(tested for the DQN family's ReLU networks and the PPO critic's tanh one).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import torch as th
+from torch import nn
+
+ACTIVATION_BACKWARD: dict[str, Callable[[th.Tensor, th.Tensor], th.Tensor]] = {
+    "relu": lambda grad, out: th.ops.aten.threshold_backward(grad, out, 0),  # ReluBackward0
+    "tanh": th.ops.aten.tanh_backward,  # TanhBackward0
+}
+
+
+def dense_backward(
+    layers: list[nn.Linear], grad: th.Tensor, inputs: list[th.Tensor], activation: str
+) -> None:
+    """Write each parameter's gradient of the loss whose gradient with respect to the network's
+    output is ``grad``, for ``layers`` (Linear, activation, ..., Linear) whose forward pass saw
+    ``inputs`` (each layer's input: the observations, then each activation's output).
+
+    ``grad`` may cover the first rows of that batch (DQN's batch of s, where s' went through the
+    same pass): only those rows' inputs enter the products. Each gradient is written into the
+    parameter's ``.grad`` in place (``out=``), with no temporary and no copy, so it stays a view of
+    a flat optimizer's buffer; the weight's as ``grad.t().mm(input)``, which is autograd's
+    ``(input.t().mm(grad)).t()`` bit for bit (the same sums over the batch, tested), laid out as
+    the weight is.
+
+    :param activation: ``relu`` or ``tanh``, the activation between the layers.
+    """
+    backward = ACTIVATION_BACKWARD[activation]
+    rows = len(grad)
+    for index in range(len(layers) - 1, -1, -1):
+        layer = layers[index]
+        layer_input = inputs[index][:rows]
+        for param in (layer.weight, layer.bias):
+            if param.grad is None:
+                param.grad = th.empty_like(param)
+        th.mm(grad.t(), layer_input, out=layer.weight.grad)  # AddmmBackward0: mat1.t().mm(grad), .t()
+        th.sum(grad, 0, out=layer.bias.grad)
+        if index > 0:
+            grad = grad.mm(layer.weight)  # AddmmBackward0: grad.mm(mat2.t()), mat2 = weight.t()
+            grad = backward(grad, layer_input)
