@@ -20,11 +20,21 @@ FINISHED = (TrialState.COMPLETE, TrialState.PRUNED)
 warnings.filterwarnings("ignore", category=ExperimentalWarning)  # optuna's matplotlib plots
 
 
-def write_outputs(study: optuna.Study, study_def: StudyDef, study_dir: Path) -> dict[str, Any] | None:
-    """trials.csv, history.png, importance.png, TensorBoard hparams and best.yaml."""
+def preload() -> None:
+    """Import what :func:`write_outputs` needs (matplotlib, its pyplot, TensorBoard's writer: about
+    1.2 s on this project's CPUs), e.g. on the core a finished worker left idle while the last
+    trial still runs, so the study's outputs follow its last trial sooner."""
     import matplotlib
 
     matplotlib.use("Agg")
+    import matplotlib.pyplot
+    import optuna.visualization.matplotlib  # noqa: F401
+    from torch.utils.tensorboard import SummaryWriter  # noqa: F401
+
+
+def write_outputs(study: optuna.Study, study_def: StudyDef, study_dir: Path) -> dict[str, Any] | None:
+    """trials.csv, history.png, importance.png, TensorBoard hparams and best.yaml."""
+    preload()
     import matplotlib.pyplot as plt
     from torch.utils.tensorboard import SummaryWriter
 

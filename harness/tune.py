@@ -31,7 +31,7 @@ from harness.pruning import PeerMedianPruner
 from harness.rundir import RUNS_DIR
 from harness.storage import is_journal, open_storage, redact, settle_running
 from harness.study import STUDIES_DIR, StudyDef, load_study, run_trial, space_params, trial_seeds
-from harness.study_outputs import FINISHED, write_outputs
+from harness.study_outputs import FINISHED, preload, write_outputs
 
 CAUGHT = (ValueError, RuntimeError, FloatingPointError)  # e.g. NaN logits in a distribution
 
@@ -181,9 +181,15 @@ def _workers(settings: TuneSettings, study: optuna.Study) -> list[str]:
             bar.set_postfix_str(f"best {max(t.value or 0.0 for t in complete):.1f}")
         bar.refresh()
 
+    preloaded = False
+
     def on_event(event: Event) -> None:
+        nonlocal preloaded
         if event.kind not in ("start", "done"):
             failures.append(f"{event.key}: {event.detail or event.kind}")
+        elif event.kind == "done" and not preloaded:  # a core is free while the last trials run
+            preload()
+            preloaded = True
 
     try:
         if settings.ray is not None:
