@@ -39,6 +39,13 @@ compares trials at the same point of the same schedule.
   so the choice is not scored on the episodes it was made on, and from the test's. This is what a
   tuned row's bar asks of each seed, on half the test's episodes.
 
+``trial.wall_limit`` (optional, seconds) makes the tuned row's wall-time bar a constraint: a trial
+whose seeds' median training wall time (evaluations during training included, as the reproduce
+report counts it; ``seed_walls`` in trials.csv) exceeds it is infeasible (Optuna's
+``Trial.set_constraint``). TPE then samples away from such configurations, ``best_trial`` skips
+them, and the validation stage validates feasible trials first and chooses among candidates within
+the limit. The limit is this machine's: half the zoo row's median wall in a reproduce run.
+
 ``trial.test`` (optional) is merged into the experiment's ``test`` section, e.g. ``{batch: 10}``:
 the periodic evaluations then play their episodes side by side (harness.episodes), a speed
 setting that the tuned row and its best.yaml carry on.
@@ -59,6 +66,7 @@ from harness.config import Experiment, find_yaml, load_raw, set_key, validate
 from harness.episodes import SELECTION_SEED_BASE, TRIAL_SEED_BASE, held_out_seeds, run_episodes
 from harness.errors import HarnessError
 from harness.methods import METHODS, get_method
+from harness.rundata import training_seconds
 from harness.schema import is_number
 from harness.yamlio import read_mapping
 
@@ -84,6 +92,7 @@ class StudyDef:
     test: dict[str, Any] | None = None  # trial.test: merged into the experiment's test section
     objective: str = "schedule"  # a seed's value: the schedule's mean, or the final policy's score
     final_episodes: int = 50  # episodes of the final policy's score (objective: final)
+    wall_limit: float | None = None  # seconds: a trial over it (median seed training wall) is infeasible
 
     @property
     def n_evals(self) -> int:
@@ -145,6 +154,7 @@ def load_study(method: str) -> StudyDef:
         "test",
         "objective",
         "final_episodes",
+        "wall_limit",
     }
     unknown = set(trial) - keys
     if unknown:
@@ -162,6 +172,11 @@ def load_study(method: str) -> StudyDef:
     if not isinstance(final_episodes, int) or isinstance(final_episodes, bool) or final_episodes < 1:
         raise HarnessError(
             f"{source}: trial.final_episodes must be a positive integer, got {final_episodes!r}"
+        )
+    wall_limit = trial.get("wall_limit")
+    if wall_limit is not None and (not is_number(wall_limit) or wall_limit <= 0):
+        raise HarnessError(
+            f"{source}: trial.wall_limit must be a positive number of seconds, got {wall_limit!r}"
         )
     if not isinstance(trial.get("test", {}), dict):
         raise HarnessError(f"{source}: trial.test must be a mapping of test keys, e.g. {{batch: 10}}")
@@ -184,6 +199,7 @@ def load_study(method: str) -> StudyDef:
         trial.get("test"),
         objective,
         final_episodes,
+        None if wall_limit is None else float(wall_limit),
     )
     if study.zoo is not None:
         load_raw(study.zoo)  # an unknown experiment name fails here, naming it
@@ -391,6 +407,7 @@ def run_trial(study: StudyDef, trial: optuna.Trial, trials_dir: Path, seeds: lis
     config = build_config(study, suggest(trial, study.space), f"{study.method}-trial-{trial.number}")
     trial.set_user_attr("seeds", list(seeds))
     values: list[float] = []
+    walls: list[float] = []
     for index, seed in enumerate(seeds):
         guard = TrialGuard(trial, values, index, study, config)
         evaluation = PeriodicEval(config, study.eval_every, study.eval_episodes, on_result=guard, final=True)
@@ -404,4 +421,8 @@ def run_trial(study: StudyDef, trial: optuna.Trial, trials_dir: Path, seeds: lis
         else:
             values.append(objective_value(evaluation.results, study.n_evals))
         trial.set_user_attr("seed_values", [round(value, 3) for value in values])
+        walls.append(training_seconds(run_dir) or 0.0)
+        trial.set_user_attr("seed_walls", [round(wall, 2) for wall in walls])
+    if study.wall_limit is not None:  # TPE samples away from infeasible trials; best_trial skips them
+        trial.set_constraint("wall", float(np.median(walls)) - study.wall_limit)
     return aggregate(values, study.aggregate)

@@ -247,7 +247,7 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
         candidates = validate(
             study, study_def, settings.study_dir, settings.validate, settings.jobs, settings.progress
         )
-        chosen = choose(candidates)
+        chosen = choose(candidates, study_def.wall_limit)
         validated = {
             "trial": chosen.trial,
             "scores": chosen.scores,

@@ -65,22 +65,30 @@ def run_folder(folder: Path, trial: int, seed: int) -> Path:
     return folder / f"trial-{trial}" / f"seed-{seed}"
 
 
+def feasible(trial: FrozenTrial) -> bool:
+    """Whether every constraint of ``trial`` (``trial.wall_limit``'s, harness.study) is met."""
+    return all(value <= 0 for value in trial.constraints.values())
+
+
 def top_trials(study: optuna.Study, count: int) -> list[FrozenTrial]:
-    """The ``count`` complete trials with the highest values (ties: the earlier trial), then every
-    other complete trial that was enqueued (``--enqueue``: an earlier study's pick, whatever this
-    study's value says of it: the validation, not the trial value, judges a configuration)."""
+    """The ``count`` complete trials with the highest values, feasible ones first (ties: the earlier
+    trial), then every other complete trial that was enqueued (``--enqueue``: an earlier study's
+    pick, whatever this study's value says of it: the validation, not the trial value, judges a
+    configuration)."""
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    top = sorted(complete, key=lambda t: (-(t.value or 0.0), t.number))[:count]
+    top = sorted(complete, key=lambda t: (not feasible(t), -(t.value or 0.0), t.number))[:count]
     chosen = {t.number for t in top}
     enqueued = [t for t in complete if "fixed_params" in t.system_attrs and t.number not in chosen]
     return top + sorted(enqueued, key=lambda t: t.number)
 
 
-def choose(candidates: list[Candidate]) -> Candidate:
+def choose(candidates: list[Candidate], wall_limit: float | None = None) -> Candidate:
     """The robust choice: the best worst seed, then the best mean, then the shortest median wall time
     (many configurations tie at 500 on every seed; the faster one is the better tuned row), then the
-    best study value."""
-    return max(candidates, key=lambda c: (c.worst, c.mean, -c.wall, c.value))
+    best study value; with ``wall_limit``, among the candidates whose median wall is within it when
+    any is (the bar asks for both)."""
+    within = [c for c in candidates if wall_limit is None or c.wall <= wall_limit] or candidates
+    return max(within, key=lambda c: (c.worst, c.mean, -c.wall, c.value))
 
 
 def validate(
@@ -140,7 +148,7 @@ def write_validation(
         f"| mean | worst | seeds >= {SOLVED:g} | median training s |",
         "| --- | --- | --- | --- | --- | --- | --- |",
     ]
-    best = choose(candidates)
+    best = choose(candidates, study_def.wall_limit)
     for c in candidates:
         lines.append(
             ",".join(map(str, [c.trial, round(c.value, 3), *c.scores, round(c.mean, 3), c.worst, c.solved]))

@@ -89,6 +89,51 @@ def test_a_multi_seed_trial_reports_over_every_seed_and_keeps_each_value(tmp_pat
         assert read_mapping(tmp_path / f"trial-0/seed-{seed}/config.yaml")["seed"] == seed
 
 
+def test_within_a_wall_limit_the_validation_chooses_the_robust_configuration_that_fits():
+    perfect = (500.0,) * 5
+    slow = Candidate(trial=2, value=500.0, scores=perfect, walls=(90.0,) * 5)
+    fits = Candidate(trial=4, value=480.0, scores=(500.0, 500.0, 490.0, 500.0, 500.0), walls=(30.0,) * 5)
+    shaky = Candidate(trial=6, value=490.0, scores=(500.0, 500.0, 300.0, 500.0, 500.0), walls=(10.0,) * 5)
+    assert choose([slow, fits, shaky]) is slow  # no limit: the best worst seed
+    assert choose([slow, fits, shaky], wall_limit=35.0) is fits
+    assert choose([slow], wall_limit=35.0) is slow  # none fits: the robust one all the same
+
+
+def test_a_wall_limit_makes_slow_trials_infeasible_and_puts_feasible_ones_first(tmp_path):
+    """trial.wall_limit: the constraint is the seeds' median training wall (episodes.csv) less the
+    limit; top_trials validates feasible trials before infeasible ones of higher value."""
+    from dataclasses import replace
+
+    from harness.rundata import training_seconds
+    from harness.validation import feasible, top_trials
+
+    study_def = replace(load_study(TINY), wall_limit=1000.0)
+    params = {
+        "algo.learning_rate": 1e-3,
+        "algo.learning_starts": 100,
+        "policy.net_arch": "16",
+        "optimizer": "adam",
+    }
+    study = optuna.create_study(direction="maximize", pruner=optuna.pruners.NopPruner())
+    study.enqueue_trial(params)
+    seeds = trial_seeds(3)
+    study.optimize(lambda trial: run_trial(study_def, trial, tmp_path, seeds), n_trials=1)
+    trial = study.trials[0]
+    walls = [training_seconds(tmp_path / f"trial-0/seed-{seed}") for seed in seeds]
+    assert trial.user_attrs["seed_walls"] == pytest.approx(walls, abs=0.01)
+    assert trial.constraints["wall"] == pytest.approx(sorted(walls)[1] - 1000.0, abs=0.01) and feasible(trial)
+    slow = optuna.trial.create_trial(value=500.0, params={}, distributions={})
+    study.add_trial(slow)
+    study.add_trial(optuna.trial.create_trial(value=1.0, params={}, distributions={}))  # below any episode
+    # an infeasible trial of the highest value goes after the feasible ones
+    infeasible = study.ask()
+    infeasible.set_constraint("wall", 5.0)
+    study.tell(infeasible, 600.0)
+    order = [t.number for t in top_trials(study, 4)]
+    assert order == [1, 0, 2, 3] and not feasible(study.trials[3])
+    assert study.best_trial.number == 1  # Optuna's best skips the infeasible trial too
+
+
 def test_the_final_objective_scores_the_policy_a_run_ends_with_on_the_selection_seeds(tmp_path):
     """objective: final: each seed's value is its saved model's mean over final_episodes greedy
     episodes on seeds disjoint from the periodic evaluations' and the test's."""
