@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from collections.abc import Callable
 from typing import NoReturn
@@ -33,3 +34,24 @@ def run_cli(prog: str, main: Callable[[list[str] | None], int], argv: list[str] 
     except HarnessError as error:
         sys.stderr.write(f"{prog}: error: {' '.join(str(error).split())}\n")
         return 2
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (a batch scheduler's stop, ``kill``), taken the way Ctrl-C is."""
+
+
+def _terminate(signum: int, frame: object) -> None:
+    raise Terminated
+
+
+def stop_on_sigterm() -> None:
+    """Make SIGTERM end a long command as Ctrl-C does: the runs or trials in progress are marked
+    failed, the finished ones kept, and the same command resumes. A cluster's scheduler stops a job
+    with SIGTERM, and a shell's background job (``nohup ... &``) starts with SIGINT ignored, so
+    without this neither could stop a study or a reproduce run cleanly."""
+    signal.signal(signal.SIGTERM, _terminate)
+
+
+def exit_status(stop: KeyboardInterrupt) -> int:
+    """130 for Ctrl-C, 143 for SIGTERM (128 + the signal), as a shell reports them."""
+    return 128 + (signal.SIGTERM if isinstance(stop, Terminated) else signal.SIGINT)

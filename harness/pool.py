@@ -61,6 +61,9 @@ def _worker(tasks: Any, events: Any, threads: int, parent: int) -> None:
     import torch
 
     torch.set_num_threads(threads)
+    # The parent forwards Ctrl-C and SIGTERM as SIGINT: heard even where the parent started with SIGINT
+    # ignored (a shell's background job), so an interrupted task is marked failed, not left running.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
     while (task := tasks.get()) is not None:
         events.put(Event("start", task.key))

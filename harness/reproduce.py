@@ -20,7 +20,7 @@ import pandas as pd
 
 from harness.build import check_device
 from harness.config import Experiment, list_experiments, load_experiment, read_run_config
-from harness.errors import ArgumentParser, HarnessError, run_cli
+from harness.errors import ArgumentParser, HarnessError, exit_status, run_cli, stop_on_sigterm
 from harness.pool import Task, run_tasks
 from harness.progress import Budget, MatrixProgress
 from harness.rundata import training_seconds
@@ -283,14 +283,15 @@ def main(argv: list[str] | None = None) -> int:
     settings = ReproduceSettings(
         **{**args, "only": tuple(args["only"]), "overrides": tuple(args["overrides"])}
     )
+    stop_on_sigterm()
     try:
         outcome = run(settings)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as stop:
         print(
             "interrupted: the runs in progress are marked failed; re-run the same command to resume",
             file=sys.stderr,
         )
-        return 130
+        return exit_status(stop)
     columns = ["experiment", "paper_score", "seeds", "mean", "ci_low", "ci_high"]
     print(f"{outcome.summary[columns].to_string(index=False)}\nreport: {settings.results / 'RESULTS.md'}")
     if outcome.failures:

@@ -25,7 +25,7 @@ from optuna.trial import TrialState
 from tqdm.auto import tqdm
 
 from harness.config import load_raw, validate
-from harness.errors import ArgumentParser, HarnessError, run_cli
+from harness.errors import ArgumentParser, HarnessError, exit_status, run_cli, stop_on_sigterm
 from harness.pool import Event, Task, can_fork, run_tasks, threads_per_worker
 from harness.pruning import PeerMedianPruner
 from harness.rundir import RUNS_DIR
@@ -332,15 +332,16 @@ def parser() -> ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = vars(parser().parse_args(argv))
     settings = TuneSettings(**{**args, "enqueue": tuple(args["enqueue"])})
+    stop_on_sigterm()
     try:
         outcome = run_study(settings)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as stop:
         print(
             "interrupted: finished trials are kept in the study's storage and the ones in progress "
             "are marked failed; re-run the same command to go on",
             file=sys.stderr,
         )
-        return 130
+        return exit_status(stop)
     counts = outcome.counts
     print(
         f"{outcome.finished} finished ({counts['complete']} complete, {counts['pruned']} pruned, "

@@ -58,14 +58,20 @@ def mtimes(base: Path, runs: list[str]) -> dict[str, int]:
     }
 
 
-@pytest.mark.parametrize("how", ["sigint", "sigkill"])
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a shell's background job (nohup ... &)
+
+
+@pytest.mark.parametrize("how", ["sigint", "sigterm", "sigkill"])
 def test_interrupted_reproduce_resumes_to_the_same_summary(tmp_path, uninterrupted, how):
-    process = reproduce(tmp_path, start_new_session=True)
+    """Ctrl-C; a scheduler's SIGTERM to a background run (SIGINT ignored); a kill: each resumes."""
+    extra = {"preexec_fn": _ignore_sigint} if how == "sigterm" else {}
+    process = reproduce(tmp_path, start_new_session=True, **extra)
     wait_until_partway(tmp_path, process)
-    if how == "sigint":
-        process.send_signal(signal.SIGINT)
+    if how in ("sigint", "sigterm"):
+        process.send_signal(signal.SIGINT if how == "sigint" else signal.SIGTERM)
         code, _, err = finish(process)
-        assert code == 130, err
+        assert code == (130 if how == "sigint" else 143), err
         assert "re-run the same command to resume" in err
         states = [read_status(tmp_path / "runs" / run) for run in RUNS]
         assert "failed" in states  # the run in progress was marked as interrupted

@@ -437,3 +437,39 @@ def test_ctrl_c_on_two_workers_is_one_message_and_exit_130_then_resumes(tmp_path
     resumed = tune(TINY, "--trials", str(finished + 1), cwd=tmp_path)
     assert resumed.returncode == 0, resumed.stderr
     assert f"{finished} of {finished + 1} trials finished" in resumed.stdout
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a shell's background job (nohup ... &) starts
+
+
+def test_sigterm_stops_a_background_study_cleanly_with_exit_143_then_resumes(tmp_path):
+    """A scheduler's SIGTERM to the study process alone, started with SIGINT ignored: the trials in
+    progress are marked failed (none is left running), one message, exit 143, and it resumes."""
+    process = tune(
+        TINY,
+        "--trials",
+        "40",
+        "--jobs",
+        "2",
+        cwd=tmp_path,
+        wait=False,
+        start_new_session=True,
+        preexec_fn=_ignore_sigint,
+    )
+    journal = tmp_path / "runs" / "studies" / "tiny-study" / "journal.log"
+    deadline = time.time() + 300
+    while not (
+        journal.is_file() and len(journal_study(tmp_path, "tiny-study").get_trials(states=FINISHED)) >= 2
+    ):
+        assert process.poll() is None and time.time() < deadline, process.communicate()
+        time.sleep(0.2)
+    process.send_signal(signal.SIGTERM)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 143, err
+    assert "Traceback" not in err and "re-run the same command to go on" in err
+    study = journal_study(tmp_path, "tiny-study")
+    assert not study.get_trials(states=(TrialState.RUNNING,))
+    finished = len(study.get_trials(states=FINISHED))
+    resumed = tune(TINY, "--trials", str(finished + 1), cwd=tmp_path)
+    assert resumed.returncode == 0, resumed.stderr
