@@ -6,13 +6,18 @@
   ChunkedRMSprop takes instead;
 - a product over denormals, flushed and not;
 - ddqn-initial's greedy ``predict`` alone, and right after a gradient step (the step's working set
-  evicts the weights from cache).
+  evicts the weights from cache);
+- ``import torch._dynamo`` in a fresh process: what torch's optimizers pay at their first
+  ``add_param_group`` (SB3's do; the harness's flat optimizers skip it), median of 3.
 Run: .venv/bin/python bench/bench_step_parts.py
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 
@@ -76,6 +81,11 @@ def main() -> None:
         spent += time.perf_counter() - start
     after = spent / (args.calls // 2) * 1e6
     print(f"predict: {alone:.1f} us alone, {after:.1f} us right after a gradient step")
+    probe = (
+        "import time, torch; t = time.perf_counter(); import torch._dynamo; print(time.perf_counter() - t)"
+    )
+    imports = [float(subprocess.check_output([sys.executable, "-c", probe], text=True)) for _ in range(3)]
+    print(f"import torch._dynamo in a fresh process: {statistics.median(imports):.2f} s (median of 3)")
 
 
 if __name__ == "__main__":
