@@ -2,7 +2,8 @@
 
 ``dqn/`` (PaperDQN, its Q-networks and policy), ``ppo/`` (PaperPPO, its policy and rollout buffer),
 ``extractors`` (PaperCNN, SmallCNN, KeypointCNN), ``optimizers`` (ChunkedRMSprop),
-``initializers`` (Keras weight init), ``precision`` (autocast dtype), ``memory`` (glibc heap
+``flat`` and ``dense`` (flat optimizer buffers, written-out dense backward), ``lean`` (mode switches,
+denormals), ``initializers`` (Keras weight init), ``precision`` (autocast dtype), ``memory`` (glibc heap
 setting), ``metrics`` (the algorithm-logger contract). Nothing here imports the harness.
 """
 

@@ -12,7 +12,6 @@ Q-network) goes through autograd.
 from __future__ import annotations
 
 import torch as th
-import torch.nn.functional as F
 from torch import nn
 
 from custom_policies.dense import dense_backward
@@ -39,27 +38,3 @@ class DenseGradient:
         """Write each parameter's gradient of the loss whose gradient with respect to Q is ``grad``
         (:func:`~custom_policies.dense.dense_backward`; ``grad`` may cover the first rows only)."""
         dense_backward(self.layers, grad, inputs, "relu")
-
-
-def loss_and_grad(
-    loss_name: str, q_values: th.Tensor, actions: th.Tensor, targets: th.Tensor
-) -> tuple[th.Tensor, th.Tensor]:
-    """The loss (for logging) and its gradient with respect to Q(s, .), as autograd computes it.
-
-    :param loss_name: ``keras_mse``, ``mse`` or ``huber`` (PaperDQN's losses).
-    :param q_values: Q(s, .), shape (batch, actions).
-    :param actions: taken actions, (batch, 1), int64.
-    :param targets: TD targets, (batch, 1).
-    """
-    if loss_name == "keras_mse":
-        target_vector = q_values.scatter(1, actions, targets)
-        loss = F.mse_loss(q_values, target_vector)
-        return loss, th.ops.aten.mse_loss_backward(th.ones_like(loss), q_values, target_vector, 1)
-    chosen = q_values.gather(1, actions)
-    if loss_name == "mse":
-        loss = F.mse_loss(chosen, targets)
-        chosen_grad = th.ops.aten.mse_loss_backward(th.ones_like(loss), chosen, targets, 1)
-    else:
-        loss = F.smooth_l1_loss(chosen, targets)
-        chosen_grad = th.ops.aten.smooth_l1_loss_backward(th.ones_like(loss), chosen, targets, 1, 1.0)
-    return loss, th.zeros_like(q_values).scatter_add(1, actions, chosen_grad)  # GatherBackward0

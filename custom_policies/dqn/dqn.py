@@ -17,7 +17,8 @@ from torch import nn
 
 from custom_policies.compiled import CompiledStep
 from custom_policies.dqn.buffers import LeanReplayBuffer
-from custom_policies.dqn.dense_step import DenseGradient, loss_and_grad
+from custom_policies.dqn.dense_step import DenseGradient
+from custom_policies.dqn.losses import LOSSES, Loss, keras_accuracy, loss_and_grad, td_targets
 from custom_policies.dqn.policies import PaperQNetwork, PaperQPolicy, dense_layers, dense_values
 from custom_policies.flat import lean_step
 from custom_policies.lean import flushed_denormals
@@ -27,30 +28,6 @@ from custom_policies.precision import Precision, resolve_precision
 
 TargetMode = Literal["online", "target", "double"]
 TARGET_MODES: tuple[str, ...] = get_args(TargetMode)
-Loss = Literal["keras_mse", "mse", "huber"]
-LOSSES: tuple[str, ...] = get_args(Loss)
-
-
-def keras_accuracy(q_values: th.Tensor, actions: th.Tensor, targets: th.Tensor) -> th.Tensor:
-    """Keras's categorical accuracy of ``model.fit(state, target_vector)`` (SPEC.md: accuracy).
-
-    The target vector is the prediction with the taken action's entry replaced by the TD target;
-    a row counts when its argmax equals the prediction's argmax.
-
-    :param q_values: predictions Q(s, .), shape (batch, actions).
-    :param actions: taken actions, shape (batch, 1), int64.
-    :param targets: TD targets for the taken actions, shape (batch, 1).
-    :return: the share of rows that agree, a 0-d tensor.
-    """
-    target_vector = q_values.detach().scatter(1, actions, targets)
-    return (target_vector.argmax(dim=1) == q_values.argmax(dim=1)).float().mean()
-
-
-def td_targets(
-    rewards: th.Tensor, dones: th.Tensor, discounts: th.Tensor | float, next_values: th.Tensor
-) -> th.Tensor:
-    """Y = r + (1 - done) * gamma * next-state value, shape (batch, 1)."""
-    return rewards + (1 - dones) * discounts * next_values.reshape(-1, 1)
 
 
 class PaperDQN(ReportsStepMetrics, DQN):

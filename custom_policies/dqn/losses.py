@@ -1,0 +1,59 @@
+"""The DQN family's losses, TD targets and the paper's accuracy, and each loss's gradient with
+respect to Q(s, .) as autograd computes it (what :class:`~custom_policies.dqn.dense_step.DenseGradient`
+back-propagates)."""
+
+from __future__ import annotations
+
+from typing import Literal, get_args
+
+import torch as th
+import torch.nn.functional as F
+
+Loss = Literal["keras_mse", "mse", "huber"]
+LOSSES: tuple[str, ...] = get_args(Loss)
+
+
+def keras_accuracy(q_values: th.Tensor, actions: th.Tensor, targets: th.Tensor) -> th.Tensor:
+    """Keras's categorical accuracy of ``model.fit(state, target_vector)`` (SPEC.md: accuracy).
+
+    The target vector is the prediction with the taken action's entry replaced by the TD target;
+    a row counts when its argmax equals the prediction's argmax.
+
+    :param q_values: predictions Q(s, .), shape (batch, actions).
+    :param actions: taken actions, shape (batch, 1), int64.
+    :param targets: TD targets for the taken actions, shape (batch, 1).
+    :return: the share of rows that agree, a 0-d tensor.
+    """
+    target_vector = q_values.detach().scatter(1, actions, targets)
+    return (target_vector.argmax(dim=1) == q_values.argmax(dim=1)).float().mean()
+
+
+def td_targets(
+    rewards: th.Tensor, dones: th.Tensor, discounts: th.Tensor | float, next_values: th.Tensor
+) -> th.Tensor:
+    """Y = r + (1 - done) * gamma * next-state value, shape (batch, 1)."""
+    return rewards + (1 - dones) * discounts * next_values.reshape(-1, 1)
+
+
+def loss_and_grad(
+    loss_name: str, q_values: th.Tensor, actions: th.Tensor, targets: th.Tensor
+) -> tuple[th.Tensor, th.Tensor]:
+    """The loss (for logging) and its gradient with respect to Q(s, .), as autograd computes it.
+
+    :param loss_name: ``keras_mse``, ``mse`` or ``huber`` (PaperDQN's losses).
+    :param q_values: Q(s, .), shape (batch, actions).
+    :param actions: taken actions, (batch, 1), int64.
+    :param targets: TD targets, (batch, 1).
+    """
+    if loss_name == "keras_mse":
+        target_vector = q_values.scatter(1, actions, targets)
+        loss = F.mse_loss(q_values, target_vector)
+        return loss, th.ops.aten.mse_loss_backward(th.ones_like(loss), q_values, target_vector, 1)
+    chosen = q_values.gather(1, actions)
+    if loss_name == "mse":
+        loss = F.mse_loss(chosen, targets)
+        chosen_grad = th.ops.aten.mse_loss_backward(th.ones_like(loss), chosen, targets, 1)
+    else:
+        loss = F.smooth_l1_loss(chosen, targets)
+        chosen_grad = th.ops.aten.smooth_l1_loss_backward(th.ones_like(loss), chosen, targets, 1, 1.0)
+    return loss, th.zeros_like(q_values).scatter_add(1, actions, chosen_grad)  # GatherBackward0
