@@ -443,3 +443,36 @@ def test_ppo_critics_written_out_gradients_are_autogradss_bit_for_bit(overrides)
     loss = lean.value_loss_and_grad(obs, returns)
     assert th.equal(loss, expected.detach())
     assert all(th.equal(p.grad, g) for p, g in zip(critic, autograds, strict=True))
+
+
+@pytest.mark.parametrize(
+    "overrides", [(), ("policy.activation=relu",), ("policy.net_arch={pi: [32, 16, 8], vf: [8]}",)]
+)
+@pytest.mark.parametrize("old", ["the same policy", "drifted"])
+def test_ppo_actors_written_out_gradients_are_autogradss_bit_for_bit(overrides, old):
+    """LeanActorCritic.clip_loss_and_grad: PPO's clipped loss and every actor gradient equal
+    autograd's through PaperPPO._actor_loss; ratios at 1 (every term a tie of the min), inside
+    and outside the clip range."""
+    model = build("ppo", *overrides)
+    lean = model.policy.lean()
+    assert isinstance(lean, LeanActorCritic) and lean.actor_activation in ("tanh", "relu")
+    rng = np.random.default_rng(4)
+    obs = th.as_tensor(rng.normal(size=(400, 4)).astype(np.float32))
+    actions = th.as_tensor(rng.integers(0, 2, size=400))
+    advantages = th.as_tensor(rng.normal(size=400).astype(np.float32))
+    with th.no_grad():
+        old_log_prob = lean.log_prob(obs, actions)
+    if old == "drifted":
+        old_log_prob = old_log_prob + th.as_tensor(rng.normal(scale=0.3, size=400).astype(np.float32))
+    actor = model.policy.actor_parameters()
+    expected = model._actor_loss(lean.log_prob(obs, actions), advantages, old_log_prob, 0.2)
+    expected.backward()
+    autograds = [p.grad.clone() for p in actor]
+    for p in actor:
+        p.grad.fill_(7.0)  # overwritten, not accumulated
+    loss = lean.clip_loss_and_grad(lean.actor_pass(obs, actions), old_log_prob, advantages, 0.2)
+    assert th.equal(loss, expected.detach())
+    assert all(th.equal(p.grad, g) for p, g in zip(actor, autograds, strict=True))
+    if old == "drifted":
+        ratio = th.exp(lean.actor_pass(obs, actions).log_prob - old_log_prob)
+        assert ((ratio < 0.8) | (ratio > 1.2)).any() and ((ratio > 0.8) & (ratio < 1.2)).any()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import torch as th
@@ -90,6 +91,23 @@ def _mlp(sequential: nn.Module) -> Layers | None:
     return [(linear, ACTIVATIONS[type(act)]) for linear, act in pairs]  # type: ignore[misc]
 
 
+def _one_kind(layers: Layers) -> str | None:
+    kinds = {ACTIVATION_NAMES[activation] for _, activation in layers}
+    return kinds.pop() if len(kinds) == 1 else None
+
+
+@dataclass
+class ActorPass:
+    """A graph-free pass of the actor over a batch: the log-probabilities of the taken actions and
+    what their written-out backward needs (each layer's input, the raw logits, their logsumexp)."""
+
+    log_prob: th.Tensor
+    inputs: list[th.Tensor]
+    raw: th.Tensor
+    lse: th.Tensor
+    index: th.Tensor
+
+
 class LeanActorCritic:
     """SB3's ``ActorCriticPolicy.forward`` for a plain MLP actor-critic, without module dispatch.
 
@@ -107,9 +125,9 @@ class LeanActorCritic:
         assert isinstance(policy.action_net, nn.Linear), "checked by of()"
         self.action_net, self.value_net = policy.action_net, policy.value_net
         self.action_shape: tuple[int, ...] = policy.action_space.shape or ()
-        kinds = {ACTIVATION_NAMES[activation] for _, activation in critic}
-        # The critic's written-out backward (value_loss_and_grad): one kind of activation throughout.
-        self.critic_activation = kinds.pop() if len(kinds) == 1 else None
+        # The written-out backward passes (value_loss_and_grad, clip_loss_and_grad) need one kind of
+        # activation throughout a network.
+        self.critic_activation, self.actor_activation = (_one_kind(critic), _one_kind(actor))
 
     @classmethod
     def of(cls, policy: ActorCriticPolicy) -> LeanActorCritic | None:
@@ -159,6 +177,50 @@ class LeanActorCritic:
         grad = th.ops.aten.mse_loss_backward(th.ones_like(loss), values, returns, 1)  # MseLossBackward0
         layers = [linear for linear, _ in self.critic] + [self.value_net]
         dense_backward(layers, grad.view(-1, 1), inputs, self.critic_activation)  # flatten's ViewBackward0
+        return loss
+
+    @th.no_grad()
+    def actor_pass(self, obs: th.Tensor, actions: th.Tensor) -> ActorPass:
+        """:meth:`log_prob`'s arithmetic without a graph, keeping what :meth:`clip_loss_and_grad`
+        needs."""
+        inputs: list[th.Tensor] = []
+        out = obs.float().flatten(1)
+        for linear, activation in self.actor:
+            inputs.append(out)
+            out = activation(th.addmm(linear.bias, out, linear.weight.t()))
+        inputs.append(out)
+        raw = self._linear(self.action_net, out)
+        lse = raw.logsumexp(dim=-1, keepdim=True)
+        index = actions.long().unsqueeze(-1)
+        return ActorPass((raw - lse).gather(-1, index).squeeze(-1), inputs, raw, lse, index)
+
+    @th.no_grad()
+    def clip_loss_and_grad(
+        self, actor: ActorPass, old_log_prob: th.Tensor, advantages: th.Tensor, clip_range: float
+    ) -> th.Tensor:
+        """PPO's -L_CLIP (``PaperPPO._actor_loss``) of ``actor``'s log-probabilities, with the actor's
+        gradients of it written into its parameters' ``.grad`` (overwritten) as autograd computes
+        them, bit for bit (tested): each backward formula autograd applies, in its order, down to
+        the logits, then :func:`~custom_policies.dense.dense_backward`. Needs
+        :attr:`actor_activation`."""
+        assert self.actor_activation is not None, "one kind of activation in the actor"
+        ratio = th.exp(actor.log_prob - old_log_prob)
+        clipped = th.clamp(ratio, 1 - clip_range, 1 + clip_range)
+        unclipped_term, clipped_term = ratio * advantages, clipped * advantages
+        loss = -th.min(unclipped_term, clipped_term).mean()
+        grad = th.ones_like(loss).neg()  # NegBackward0 of the root's ones
+        grad = grad.expand(unclipped_term.shape) / unclipped_term.numel()  # MeanBackward0
+        tie = unclipped_term == clipped_term  # MinimumBackward0: a tie splits the gradient
+        to_unclipped = th.where(tie, grad / 2, grad).masked_fill_(unclipped_term > clipped_term, 0)
+        to_clipped = th.where(tie, grad / 2, grad).masked_fill_(unclipped_term < clipped_term, 0)
+        inside = (ratio >= 1 - clip_range).logical_and_(ratio <= 1 + clip_range)  # ClampBackward1
+        to_ratio = to_unclipped * advantages + th.where(inside, to_clipped * advantages, th.zeros(()))
+        to_log_prob = (to_ratio * ratio).unsqueeze(-1)  # ExpBackward0, SubBackward0, SqueezeBackward
+        to_logits = th.zeros_like(actor.raw).scatter_add_(-1, actor.index, to_log_prob)  # GatherBackward0
+        to_lse = (-to_logits).sum(-1, keepdim=True)  # SubBackward0's other, summed to its shape
+        to_raw = to_logits + to_lse * (actor.raw - actor.lse).exp()  # LogsumexpBackward0
+        layers = [linear for linear, _ in self.actor] + [self.action_net]
+        dense_backward(layers, to_raw, actor.inputs, self.actor_activation)
         return loss
 
     def log_prob(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:

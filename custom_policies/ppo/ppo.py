@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import functools
-from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numpy as np
@@ -17,7 +15,7 @@ from stable_baselines3.common.policies import BasePolicy
 from custom_policies.flat import lean_step
 from custom_policies.optimizers import flat_counterpart
 from custom_policies.ppo.buffers import RewardToGoRolloutBuffer
-from custom_policies.ppo.policies import PaperActorCriticPolicy
+from custom_policies.ppo.policies import ActorPass, PaperActorCriticPolicy
 
 
 class PaperPPO(PPO):
@@ -110,9 +108,9 @@ class PaperPPO(PPO):
         backward pass of the sum of their losses (each parameter's gradient comes from its own
         loss alone). The log-probabilities computed after an actor step give both that step's
         approx KL and the next iteration's loss, so the actor network runs once per iteration.
-        On the lean path (:meth:`PaperActorCriticPolicy.lean`) the critic's gradients are written
-        out (:meth:`LeanActorCritic.value_loss_and_grad`, autograd's kernels, the same bits) and
-        only the actor's loss goes through autograd.
+        On the lean path (:meth:`PaperActorCriticPolicy.lean`) both networks' gradients are written
+        out (``LeanActorCritic.clip_loss_and_grad`` and ``value_loss_and_grad``: autograd's
+        formulas and kernels, the same bits, tested) and no autograd graph is built.
         """
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
@@ -139,49 +137,53 @@ class PaperPPO(PPO):
         policy = self.policy
         assert isinstance(policy, PaperActorCriticPolicy), "checked in _setup_model"
         lean = policy.lean() if isinstance(self.action_space, spaces.Discrete) else None
-        log_probs: Callable[[], th.Tensor]
-        values: Callable[[], th.Tensor]
-        if lean is not None:  # the same calls without module dispatch (LeanActorCritic)
-            log_probs, values = (
-                functools.partial(lean.log_prob, obs, actions),
-                functools.partial(lean.values, obs),
-            )
-        else:
-
-            def log_probs() -> th.Tensor:
-                return self.policy.get_distribution(obs).log_prob(actions)
-
-            values = functools.partial(self.policy.predict_values, obs)
+        dense_actor = lean is not None and lean.actor_activation is not None
         dense_critic = lean is not None and lean.critic_activation is not None
-        log_prob = log_probs()
+
+        def actor_forward() -> tuple[th.Tensor, ActorPass | None]:
+            """The log-probabilities of the taken actions (with a graph, unless the actor's backward
+            is written out: then with what that needs)."""
+            if lean is not None and dense_actor:
+                actor = lean.actor_pass(obs, actions)
+                return actor.log_prob, actor
+            if lean is not None:  # the same calls without module dispatch
+                return lean.log_prob(obs, actions), None
+            return policy.get_distribution(obs).log_prob(actions), None
+
+        def critic_values() -> th.Tensor:
+            return (lean.values(obs) if lean is not None else policy.predict_values(obs)).flatten()
+
+        log_prob, actor_pass = actor_forward()
         for iteration in range(max(self.n_epochs, self.vf_n_epochs)):
             actor_runs = actor_runs and iteration < self.n_epochs
             critic_runs = iteration < self.vf_n_epochs
             if not (actor_runs or critic_runs):
                 break
-            losses = []
-            if actor_runs:
-                losses.append(self._actor_loss(log_prob, advantages, old_log_prob, clip_range))
+            graphed: list[th.Tensor] = []  # the losses autograd differentiates (one backward pass)
+            if actor_runs and lean is not None and actor_pass is not None:  # gradients written out
+                actor_loss = lean.clip_loss_and_grad(actor_pass, old_log_prob, advantages, clip_range)
+            elif actor_runs:
+                actor_loss = self._actor_loss(log_prob, advantages, old_log_prob, clip_range)
                 self.policy.optimizer.zero_grad(set_to_none=False)
-            if critic_runs and dense_critic:  # the critic's gradients written out, no graph
-                assert lean is not None
-                losses.append(lean.value_loss_and_grad(obs, data.returns))
+                graphed.append(actor_loss)
+            if critic_runs and lean is not None and dense_critic:  # gradients written out
+                value_loss = lean.value_loss_and_grad(obs, data.returns)
             elif critic_runs:
-                losses.append(F.mse_loss(values().flatten(), data.returns))
+                value_loss = F.mse_loss(critic_values(), data.returns)
                 self.critic_optimizer.zero_grad(set_to_none=False)
-            graphed = losses[: len(losses) - int(critic_runs and dense_critic)]
+                graphed.append(value_loss)
             if graphed:
-                sum(graphed[1:], graphed[0]).backward()  # one backward pass for the losses with graphs
+                sum(graphed[1:], graphed[0]).backward()
             if actor_runs:
                 actor_step()
-                policy_losses.append(losses[0].item())
-                log_prob = log_probs()  # after the step
+                policy_losses.append(actor_loss.item())
+                log_prob, actor_pass = actor_forward()  # after the step
                 approx_kl = (old_log_prob - log_prob.detach()).mean().item()
                 if self.target_kl is not None and approx_kl > 1.5 * self.target_kl:
                     actor_runs = False
             if critic_runs:
                 critic_step()
-                value_losses.append(losses[-1].item())
+                value_losses.append(value_loss.item())
 
         self._n_updates += 1
         self.logger.record("train/policy_gradient_loss", float(np.mean(policy_losses)))
