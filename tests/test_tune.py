@@ -116,14 +116,21 @@ def test_malformed_study_fails_naming_the_key(tmp_path, space, message):
 
 
 @pytest.mark.parametrize(
-    ("test_section", "message"),
-    [("5", "trial.test must be a mapping"), ("{batch: 0}", "batch"), ("{frames: 2}", "frames")],
+    ("trial_line", "message"),
+    [
+        ("test: 5", "trial.test must be a mapping"),
+        ("test: {batch: 0}", "batch"),
+        ("test: {frames: 2}", "frames"),
+        ("objective: best", "trial.objective must be one of schedule, final"),
+        ("final_episodes: 0", "final_episodes"),
+        ("wall_limit: -3", "trial.wall_limit must be a positive number"),
+    ],
 )
-def test_a_bad_trial_test_section_fails_naming_it(tmp_path, test_section, message):
+def test_a_bad_trial_section_fails_naming_the_key(tmp_path, trial_line, message):
     path = tmp_path / "bad.yaml"
     path.write_text(
         "method: ddqn\nbase: ddqn-initial\ntrial: {budget: {timesteps: 1000}, eval_every: 100, "
-        f"eval_episodes: 2, test: {test_section}}}\n"
+        f"eval_episodes: 2, {trial_line}}}\n"
         "space:\n  algo.gamma: {type: float, low: 0.9, high: 0.99}\n"
     )
     with pytest.raises(HarnessError, match=message):
@@ -408,44 +415,27 @@ def test_enqueue_tries_a_rows_params_first_and_refuses_what_the_space_lacks(tmp_
     }
 
 
-def test_ctrl_c_on_two_workers_is_one_message_and_exit_130_then_resumes(tmp_path):
-    """Ctrl-C reaches the whole process group, as a terminal sends it: no traceback, and the same
-    command goes on from the finished trials."""
-    process = tune(
-        TINY,
-        "--trials",
-        "40",
-        "--jobs",
-        "2",
-        cwd=tmp_path,
-        wait=False,
-        start_new_session=True,
-        preexec_fn=default_sigint,  # a shell's background job (make test &) starts with SIGINT ignored
-    )
-    journal = tmp_path / "runs" / "studies" / "tiny-study" / "journal.log"
+def wait_for_finished_trials(process: subprocess.Popen, cwd: Path, count: int) -> None:
+    """Until the tiny study's journal under ``cwd`` holds ``count`` finished trials."""
+    journal = cwd / "runs" / "studies" / "tiny-study" / "journal.log"
     deadline = time.time() + 300
     while not (
-        journal.is_file() and len(journal_study(tmp_path, "tiny-study").get_trials(states=FINISHED)) >= 2
+        journal.is_file() and len(journal_study(cwd, "tiny-study").get_trials(states=FINISHED)) >= count
     ):
         assert process.poll() is None and time.time() < deadline, process.communicate()
         time.sleep(0.2)
-    os.killpg(process.pid, signal.SIGINT)
-    _, err = process.communicate(timeout=120)
-    assert process.returncode == 130, err
-    assert "Traceback" not in err and "re-run the same command to go on" in err
-    finished = len(journal_study(tmp_path, "tiny-study").get_trials(states=FINISHED))
-    resumed = tune(TINY, "--trials", str(finished + 1), cwd=tmp_path)
-    assert resumed.returncode == 0, resumed.stderr
-    assert f"{finished} of {finished + 1} trials finished" in resumed.stdout
 
 
 def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a shell's background job (nohup ... &) starts
 
 
-def test_sigterm_stops_a_background_study_cleanly_with_exit_143_then_resumes(tmp_path):
-    """A scheduler's SIGTERM to the study process alone, started with SIGINT ignored: the trials in
-    progress are marked failed (none is left running), one message, exit 143, and it resumes."""
+@pytest.mark.parametrize("how", ["ctrl-c", "sigterm"])
+def test_an_interrupted_study_is_one_message_and_its_exit_status_then_resumes(tmp_path, how):
+    """Ctrl-C reaches the whole process group, as a terminal sends it; a scheduler's SIGTERM reaches
+    the study process alone, which started with SIGINT ignored (a background job). Either way: no
+    traceback, no trial left running, 130 or 143, and the same command goes on from the finished
+    trials."""
     process = tune(
         TINY,
         "--trials",
@@ -455,21 +445,20 @@ def test_sigterm_stops_a_background_study_cleanly_with_exit_143_then_resumes(tmp
         cwd=tmp_path,
         wait=False,
         start_new_session=True,
-        preexec_fn=_ignore_sigint,
+        # a shell's background job (make test &) starts with SIGINT ignored: the Ctrl-C case restores it
+        preexec_fn=default_sigint if how == "ctrl-c" else _ignore_sigint,
     )
-    journal = tmp_path / "runs" / "studies" / "tiny-study" / "journal.log"
-    deadline = time.time() + 300
-    while not (
-        journal.is_file() and len(journal_study(tmp_path, "tiny-study").get_trials(states=FINISHED)) >= 2
-    ):
-        assert process.poll() is None and time.time() < deadline, process.communicate()
-        time.sleep(0.2)
-    process.send_signal(signal.SIGTERM)
+    wait_for_finished_trials(process, tmp_path, 2)
+    if how == "ctrl-c":
+        os.killpg(process.pid, signal.SIGINT)
+    else:
+        process.send_signal(signal.SIGTERM)
     _, err = process.communicate(timeout=120)
-    assert process.returncode == 143, err
+    assert process.returncode == (130 if how == "ctrl-c" else 143), err
     assert "Traceback" not in err and "re-run the same command to go on" in err
     study = journal_study(tmp_path, "tiny-study")
     assert not study.get_trials(states=(TrialState.RUNNING,))
     finished = len(study.get_trials(states=FINISHED))
     resumed = tune(TINY, "--trials", str(finished + 1), cwd=tmp_path)
     assert resumed.returncode == 0, resumed.stderr
+    assert f"{finished} of {finished + 1} trials finished" in resumed.stdout

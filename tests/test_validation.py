@@ -28,6 +28,22 @@ TINY = str(DATA / "tiny-study.yaml")
 ROOT = Path(__file__).resolve().parent.parent
 
 
+SMALL = {
+    "algo.learning_rate": 1e-3,
+    "algo.learning_starts": 100,
+    "policy.net_arch": "16",
+    "optimizer": "adam",
+}
+
+
+def one_small_trial(study_def, folder: Path, seeds: list[int]) -> optuna.Study:
+    """A study (no pruning) that has run one trial of a small, quick configuration on ``seeds``."""
+    study = optuna.create_study(direction="maximize", pruner=optuna.pruners.NopPruner())
+    study.enqueue_trial(SMALL)
+    study.optimize(lambda trial: run_trial(study_def, trial, folder, seeds), n_trials=1)
+    return study
+
+
 def test_seed_aggregates_on_hand_computed_values():
     values = [500.0, 400.0, 300.0]
     assert aggregate(values, "worst") == 300.0
@@ -67,17 +83,8 @@ def test_trial_validation_reproduce_and_test_seeds_are_disjoint():
 
 def test_a_multi_seed_trial_reports_over_every_seed_and_keeps_each_value(tmp_path):
     study_def = load_study(TINY)
-    study = optuna.create_study(direction="maximize", pruner=optuna.pruners.NopPruner())
-    study.enqueue_trial(
-        {
-            "algo.learning_rate": 1e-3,
-            "algo.learning_starts": 100,
-            "policy.net_arch": "16",
-            "optimizer": "adam",
-        }
-    )
     seeds = trial_seeds(2)
-    study.optimize(lambda trial: run_trial(study_def, trial, tmp_path, seeds), n_trials=1)
+    study = one_small_trial(study_def, tmp_path, seeds)
     trial = study.trials[0]
     assert trial.state == TrialState.COMPLETE
     values = trial.user_attrs["seed_values"]
@@ -108,16 +115,8 @@ def test_a_wall_limit_makes_slow_trials_infeasible_and_puts_feasible_ones_first(
     from harness.validation import feasible, top_trials
 
     study_def = replace(load_study(TINY), wall_limit=1000.0)
-    params = {
-        "algo.learning_rate": 1e-3,
-        "algo.learning_starts": 100,
-        "policy.net_arch": "16",
-        "optimizer": "adam",
-    }
-    study = optuna.create_study(direction="maximize", pruner=optuna.pruners.NopPruner())
-    study.enqueue_trial(params)
     seeds = trial_seeds(3)
-    study.optimize(lambda trial: run_trial(study_def, trial, tmp_path, seeds), n_trials=1)
+    study = one_small_trial(study_def, tmp_path, seeds)
     trial = study.trials[0]
     walls = [training_seconds(tmp_path / f"trial-0/seed-{seed}") for seed in seeds]
     assert trial.user_attrs["seed_walls"] == pytest.approx(walls, abs=0.01)
@@ -143,16 +142,8 @@ def test_the_final_objective_scores_the_policy_a_run_ends_with_on_the_selection_
     from harness.study import build_config
 
     study_def = replace(load_study(TINY), objective="final", final_episodes=4)
-    params = {
-        "algo.learning_rate": 1e-3,
-        "algo.learning_starts": 100,
-        "policy.net_arch": "16",
-        "optimizer": "adam",
-    }
-    study = optuna.create_study(direction="maximize", pruner=optuna.pruners.NopPruner())
-    study.enqueue_trial(params)
     seeds = trial_seeds(2)
-    study.optimize(lambda trial: run_trial(study_def, trial, tmp_path, seeds), n_trials=1)
+    study = one_small_trial(study_def, tmp_path, seeds)
     trial = study.trials[0]
     assert trial.state == TrialState.COMPLETE
     config = build_config(study_def, trial.params)
@@ -168,23 +159,6 @@ def test_the_final_objective_scores_the_policy_a_run_ends_with_on_the_selection_
         not set(selection) & set(held_out_seeds(1000, EVAL_SEED_BASE))
         and min(selection) > TEST_SEED_BASE + 10**5
     )
-
-
-@pytest.mark.parametrize(
-    ("line", "message"),
-    [
-        ("objective: best", "trial.objective must be one of schedule, final"),
-        ("final_episodes: 0", "final_episodes"),
-    ],
-)
-def test_a_bad_objective_fails_naming_it(tmp_path, line, message):
-    path = tmp_path / "bad.yaml"
-    path.write_text(
-        "method: ddqn\nbase: ddqn-initial\ntrial: {budget: {timesteps: 1000}, eval_every: 100, "
-        f"eval_episodes: 2, {line}}}\nspace:\n  algo.gamma: {{type: float, low: 0.9, high: 0.99}}\n"
-    )
-    with pytest.raises(HarnessError, match=message):
-        load_study(str(path))
 
 
 def test_validation_stage_trains_the_top_trials_on_fresh_seeds_and_writes_best_yaml(tmp_path, monkeypatch):

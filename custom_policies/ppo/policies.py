@@ -146,9 +146,15 @@ class LeanActorCritic:
         return None if actor is None or critic is None else cls(actor, critic, policy)
 
     @staticmethod
-    def _run(layers: Layers, out: th.Tensor) -> th.Tensor:
+    def _run(layers: Layers, out: th.Tensor, inputs: list[th.Tensor] | None = None) -> th.Tensor:
+        """The MLP's output; with ``inputs``, each layer's input and the output are appended to it
+        (what a written-out backward needs, the output being the next layer's input)."""
         for linear, activation in layers:
+            if inputs is not None:
+                inputs.append(out)
             out = activation(th.addmm(linear.bias, out, linear.weight.t()))
+        if inputs is not None:
+            inputs.append(out)
         return out
 
     @staticmethod
@@ -167,12 +173,9 @@ class LeanActorCritic:
         Needs :attr:`critic_activation`."""
         assert self.critic_activation is not None, "one kind of activation in the critic"
         inputs: list[th.Tensor] = []
-        out = obs.float().flatten(1)
-        for linear, activation in self.critic:
-            inputs.append(out)
-            out = activation(th.addmm(linear.bias, out, linear.weight.t()))
-        inputs.append(out)
-        values = self._linear(self.value_net, out).flatten()
+        values = self._linear(
+            self.value_net, self._run(self.critic, obs.float().flatten(1), inputs)
+        ).flatten()
         loss = F.mse_loss(values, returns)
         grad = th.ops.aten.mse_loss_backward(th.ones_like(loss), values, returns, 1)  # MseLossBackward0
         layers = [linear for linear, _ in self.critic] + [self.value_net]
@@ -184,12 +187,7 @@ class LeanActorCritic:
         """:meth:`log_prob`'s arithmetic without a graph, keeping what :meth:`clip_loss_and_grad`
         needs."""
         inputs: list[th.Tensor] = []
-        out = obs.float().flatten(1)
-        for linear, activation in self.actor:
-            inputs.append(out)
-            out = activation(th.addmm(linear.bias, out, linear.weight.t()))
-        inputs.append(out)
-        raw = self._linear(self.action_net, out)
+        raw = self._linear(self.action_net, self._run(self.actor, obs.float().flatten(1), inputs))
         lse = raw.logsumexp(dim=-1, keepdim=True)
         index = actions.long().unsqueeze(-1)
         return ActorPass((raw - lse).gather(-1, index).squeeze(-1), inputs, raw, lse, index)
