@@ -1,39 +1,39 @@
-# Validated pick of the 3-seed Optuna study ddqn-wide in studies/ddqn-wide.yaml, a wider Double-DQN space
-# (37 trials in a 45-min run; python -m harness.tune ddqn-wide --study-name ddqn-wide --storage
-# docs/studies/ddqn-wide/journal.log --trials 100 --timeout 2700 --jobs 2 --enqueue
-# docs/studies/ddqn-wide/zoo-like.yaml --enqueue docs/studies/ddqn-wide/qrdqn-like.yaml --validate 5),
-# copied from its best.yaml: the top 5 trials and the two enqueued ones on 5 validation seeds, chosen by
-# the worst seed (docs/studies/ddqn-wide/validation.md; worst 410.0, against 383.8 for ddqn-3seed's pick).
-# It stops after three evaluations in a row of 10 greedy episodes at 500 and otherwise keeps its
-# best-evaluated parameters. No trial solved all 5 seeds.
-description: 'ddqn tuned: study ddqn-wide, trial 32'
+# Validated pick of the 3-seed Optuna study ddqn-fast in studies/ddqn-fast.yaml: the ddqn-wide space, each
+# seed scored by the policy its run ends with over 50 selection episodes (trial.objective: final), worst of
+# 3 seeds, and trials over a 35-s median training wall infeasible (trial.wall_limit). 101 trials (27
+# complete, 74 pruned, 2 failed) in 1496 s with --jobs 2 (python -m harness.tune ddqn-fast --study-name
+# ddqn-fast --storage docs/studies/ddqn-fast/journal.log --trials 100 --timeout 2700 --jobs 2 --sampler-seed
+# 17 --enqueue docs/studies/ddqn-fast/robust-trial-4.yaml --validate 5), then its top 5 and the enqueued
+# trial on 5 validation seeds, chosen by the worst seed, then the mean, then the median wall
+# (docs/studies/ddqn-fast/validation.md: trial 73, 500.0 on all 5, 14.5 s median). It stops after three
+# evaluations in a row of 10 greedy episodes at 500 and otherwise keeps its best-evaluated parameters.
+description: 'ddqn tuned: study ddqn-fast, trial 73'
 method: ddqn
 paper_score: null
 group: tuned
-estimate_s: 35
+estimate_s: 20
 env:
   id: CartPole-v1
   terminal_reward: -100
 policy:
   net_arch:
-  - 256
-  - 256
+  - 64
+  - 64
   activation: relu
   init: he_uniform
-  optimizer: rmsprop
+  optimizer: adam
   optimizer_kwargs:
-    alpha: 0.95
-    eps: 0.01
+    eps: 1.0e-07
 algo:
-  target_update_interval: 10
-  tau: 0.9
-  learning_rate: 0.00012875197705337362
-  gamma: 0.9970405019908815
-  buffer_size: 50000
-  learning_starts: 360
-  batch_size: 128
-  train_freq: 4
-  gradient_steps: 4
+  target_update_interval: 100
+  tau: 1.0
+  learning_rate: 0.0025952660104941643
+  gamma: 0.9936107575546282
+  buffer_size: 10000
+  learning_starts: 516
+  batch_size: 64
+  train_freq: 1
+  gradient_steps: 1
   loss: keras_mse
   max_grad_norm: null
   exploration_initial_eps: 1.0
@@ -57,31 +57,30 @@ baselines:
 - ddqn-v2
 - dqn-zoo
 provenance:
-  study: ddqn-wide
-  trial: 32
-  value: 254.34
+  study: ddqn-fast
+  trial: 73
+  value: 500.0
   date: '2026-12-14'
-  study_file: ddqn-wide.yaml
+  study_file: ddqn-fast.yaml
   params:
-    algo.tau: 0.9
-    policy.optimizer: rmsprop
+    algo.tau: 1.0
+    policy.optimizer: adam
     policy.optimizer_kwargs:
-      alpha: 0.95
-      eps: 0.01
-    algo.learning_rate: 0.00012875197705337362
-    algo.gamma: 0.9970405019908815
-    algo.batch_size: 128
-    algo.buffer_size: 50000
-    algo.learning_starts: 360
+      eps: 1.0e-07
+    algo.learning_rate: 0.0025952660104941643
+    algo.gamma: 0.9936107575546282
+    algo.batch_size: 64
+    algo.buffer_size: 10000
+    algo.learning_starts: 516
     algo.exploration_decay: null
     algo.exploration_fraction: 0.16
     algo.exploration_final_eps: 0.04
     policy.net_arch:
-    - 256
-    - 256
-    algo.train_freq: 4
-    algo.gradient_steps: 4
-    algo.target_update_interval: 10
+    - 64
+    - 64
+    algo.train_freq: 1
+    algo.gradient_steps: 1
+    algo.target_update_interval: 100
     algo.loss: keras_mse
     algo.max_grad_norm: null
     env.terminal_reward: -100
@@ -90,9 +89,9 @@ provenance:
   - 100001
   - 100002
   trial_seed_values:
-  - 262.48
-  - 312.36
-  - 254.34
+  - 500.0
+  - 500.0
+  - 500.0
   validation:
     seeds:
     - 200000
@@ -101,12 +100,12 @@ provenance:
     - 200003
     - 200004
     test_means:
-    - 410.0
-    - 418.95
-    - 495.5
     - 500.0
-    - 446.36
-    worst: 410.0
-    mean: 454.162
-    candidates: 7
-    median_training_s: 55.83
+    - 500.0
+    - 500.0
+    - 500.0
+    - 500.0
+    worst: 500.0
+    mean: 500.0
+    candidates: 6
+    median_training_s: 14.48

@@ -1,6 +1,6 @@
-# ddqn-fast's trial 16: enqueued first in dueling-fast and dqn-fast (--enqueue docs/studies/ddqn-fast/trial-16.yaml)
-description: ddqn-fast's trial 16 (500.0 on its 3 seeds, 30.5-34.9 s a seed under
-  two workers)
+# ddqn-fast's validated pick, trial 73: enqueued first in dueling-fast and dqn-fast (--enqueue docs/studies/ddqn-fast/trial-73.yaml)
+description: ddqn-fast's trial 73 (500.0 on its 3 seeds and on its 5 validation seeds,
+  14.5 s median)
 method: ddqn
 paper_score: null
 group: tuned
@@ -20,18 +20,19 @@ policy:
 algo:
   target_update_interval: 100
   tau: 1.0
-  learning_rate: 0.0012580007740864636
-  gamma: 0.9908850686940943
-  buffer_size: 100000
-  learning_starts: 323
-  batch_size: 128
-  train_freq: 4
-  gradient_steps: 4
+  learning_rate: 0.0025952660104941643
+  gamma: 0.9936107575546282
+  buffer_size: 10000
+  learning_starts: 516
+  batch_size: 64
+  train_freq: 1
+  gradient_steps: 1
   loss: keras_mse
   max_grad_norm: null
   exploration_initial_eps: 1.0
-  exploration_final_eps: 0.01
-  exploration_decay: 0.999
+  exploration_final_eps: 0.04
+  exploration_decay: null
+  exploration_fraction: 0.16
 budget:
   timesteps: 25000
   stop_score: null
