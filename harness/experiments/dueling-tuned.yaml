@@ -1,44 +1,46 @@
-# Validated pick of the 3-seed Optuna study in studies/dueling-ddqn.yaml (101 trials; python -m harness.tune
-# dueling-ddqn --study-name dueling-3seed --storage docs/studies/dueling-3seed/journal.log --trials 100
-# --jobs 2 --enqueue dueling-tuned --validate 5), copied from its best.yaml: the top 5 trials and the
-# enqueued 2026-12-12 pick on 5 validation seeds, chosen by the worst seed
-# (docs/studies/dueling-3seed/validation.md). It stops after three evaluations in a row of 10 greedy
-# episodes at 500 and otherwise keeps its best-evaluated parameters. No trial solved all 5 seeds.
-description: 'dueling-ddqn tuned: study dueling-3seed, trial 16'
+# Validated pick of the 3-seed Optuna study dueling-fast in studies/dueling-fast.yaml (ddqn-fast's space and
+# terms on the dueling network: each seed scored by its final policy over 50 selection episodes, worst of 3
+# seeds, trials over a 35-s median training wall infeasible). 19 trials (10 complete, 9 pruned) in a 10-min
+# run with --jobs 2 (python -m harness.tune dueling-fast --study-name dueling-fast --storage
+# docs/studies/dueling-fast/journal.log --trials 40 --timeout 600 --jobs 2 --sampler-seed 23 --enqueue
+# docs/studies/ddqn-fast/trial-73.yaml --validate 3); trial 0 is ddqn-fast's validated pick, enqueued. On 5
+# validation seeds it solved all 5 (500.0 500.0 495.2 500.0 500.0, 25.9 s median); trial 11 scored 500.0 on
+# all 5 but at a 36.5-s median, over the limit (docs/studies/dueling-fast/validation.md).
+description: 'dueling-ddqn tuned: study dueling-fast, trial 0'
 method: dueling-ddqn
 paper_score: null
 group: tuned
-estimate_s: 35
+estimate_s: 30
 env:
   id: CartPole-v1
   terminal_reward: -100
 policy:
   net_arch:
-  - 256
-  - 256
+  - 64
+  - 64
   activation: relu
   init: he_uniform
-  optimizer: rmsprop
+  optimizer: adam
   optimizer_kwargs:
-    alpha: 0.95
-    eps: 0.01
+    eps: 1.0e-07
 algo:
-  target_update_interval: episode
-  tau: 0.99
-  learning_rate: 0.00016686319455393915
-  gamma: 0.9180754498620103
+  target_update_interval: 100
+  tau: 1.0
+  learning_rate: 0.0025952660104941643
+  gamma: 0.9936107575546282
   buffer_size: 10000
-  learning_starts: 339
-  batch_size: 32
-  train_freq: 4
-  gradient_steps: 4
+  learning_starts: 516
+  batch_size: 64
+  train_freq: 1
+  gradient_steps: 1
   loss: keras_mse
   max_grad_norm: null
   exploration_initial_eps: 1.0
-  exploration_final_eps: 0.01
-  exploration_decay: 0.9916576554391517
+  exploration_final_eps: 0.04
+  exploration_decay: null
+  exploration_fraction: 0.16
 budget:
-  timesteps: 20000
+  timesteps: 25000
   stop_score: null
   eval_stop:
     every: 1000
@@ -49,42 +51,46 @@ budget:
   episodes: null
 test:
   episodes: 100
-  batch: 10  # evaluations and test: 10 episodes side by side (same scores, a fraction of the time)
+  batch: 10
 baselines:
 - dueling-initial
 - dqn-zoo
 provenance:
-  study: dueling-3seed
-  trial: 16
-  value: 276.5
+  study: dueling-fast
+  trial: 0
+  value: 500.0
   date: '2026-12-14'
-  study_file: dueling-ddqn.yaml
+  study_file: dueling-fast.yaml
   params:
-    algo.tau: 0.99
-    policy.optimizer: rmsprop
+    algo.tau: 1.0
+    policy.optimizer: adam
     policy.optimizer_kwargs:
-      alpha: 0.95
-      eps: 0.01
-    algo.learning_rate: 0.00016686319455393915
-    algo.gamma: 0.9180754498620103
-    algo.batch_size: 32
+      eps: 1.0e-07
+    algo.learning_rate: 0.0025952660104941643
+    algo.gamma: 0.9936107575546282
+    algo.batch_size: 64
     algo.buffer_size: 10000
-    algo.learning_starts: 339
-    algo.exploration_decay: 0.9916576554391517
+    algo.learning_starts: 516
+    algo.exploration_decay: null
+    algo.exploration_fraction: 0.16
+    algo.exploration_final_eps: 0.04
     policy.net_arch:
-    - 256
-    - 256
-    algo.train_freq: 4
-    algo.gradient_steps: 4
-    algo.target_update_interval: episode
+    - 64
+    - 64
+    algo.train_freq: 1
+    algo.gradient_steps: 1
+    algo.target_update_interval: 100
+    algo.loss: keras_mse
+    algo.max_grad_norm: null
+    env.terminal_reward: -100
   trial_seeds:
   - 100000
   - 100001
   - 100002
   trial_seed_values:
-  - 363.96
-  - 276.5
-  - 342.56
+  - 500.0
+  - 500.0
+  - 500.0
   validation:
     seeds:
     - 200000
@@ -93,11 +99,12 @@ provenance:
     - 200003
     - 200004
     test_means:
-    - 413.97
-    - 359.33
-    - 409.36
-    - 497.03
-    - 352.16
-    worst: 352.16
-    mean: 406.37
-    candidates: 6
+    - 500.0
+    - 500.0
+    - 495.18
+    - 500.0
+    - 500.0
+    worst: 495.18
+    mean: 499.036
+    candidates: 3
+    median_training_s: 25.88
