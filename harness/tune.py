@@ -13,6 +13,7 @@ from __future__ import annotations
 import logging
 import os
 import socket
+import statistics
 import sys
 import time
 from collections.abc import Callable
@@ -86,10 +87,26 @@ class StudyOutcome:
     best: dict[str, Any] | None
     failures: list[str]
     validated: dict[str, Any] | None = None
+    cost_s: dict[str, float] | None = None  # median seconds a trial, by state (trial_costs)
 
 
 def finished_count(study: optuna.Study) -> int:
     return len(study.get_trials(deepcopy=False, states=FINISHED))
+
+
+def trial_costs(study: optuna.Study) -> dict[str, float]:
+    """Median seconds from start to end of the study's complete and of its pruned trials (all of
+    them, earlier runs of the study included; workers running side by side each count their own)."""
+    costs: dict[str, float] = {}
+    for state in FINISHED:
+        spans = [
+            (t.datetime_complete - t.datetime_start).total_seconds()
+            for t in study.get_trials(deepcopy=False, states=(state,))
+            if t.datetime_start and t.datetime_complete
+        ]
+        if spans:
+            costs[state.name.lower()] = statistics.median(spans)
+    return costs
 
 
 def _objective(study_def: StudyDef, trials_dir: Path, seeds: list[int]) -> Callable[[optuna.Trial], float]:
@@ -254,7 +271,8 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
             "worst": chosen.worst,
             "mean": chosen.mean,
         }
-    return StudyOutcome(finished_count(study), counts, time.perf_counter() - start, best, failures, validated)
+    wall = time.perf_counter() - start
+    return StudyOutcome(finished_count(study), counts, wall, best, failures, validated, trial_costs(study))
 
 
 def enqueued_params(study_def: StudyDef, experiment: str) -> dict[str, Any]:
@@ -347,6 +365,9 @@ def main(argv: list[str] | None = None) -> int:
         f"{outcome.finished} finished ({counts['complete']} complete, {counts['pruned']} pruned, "
         f"{counts['fail']} failed) in {outcome.wall_s:.0f} s"
     )
+    if outcome.cost_s:
+        costs = ", ".join(f"{state} {seconds:.1f} s" for state, seconds in outcome.cost_s.items())
+        print(f"trial cost, median: {costs}")
     if outcome.validated:
         chosen = outcome.validated
         scores = " ".join(f"{score:.1f}" for score in chosen["scores"])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import signal
+import statistics
 import subprocess
 import sys
 import threading
@@ -354,6 +355,15 @@ def test_run_study_as_a_library_call(tmp_path, monkeypatch):
     study = journal_study(tmp_path, "tiny-study")
     assert outcome.best is not None and outcome.best["value"] == pytest.approx(study.best_value)
     assert (tmp_path / "runs" / "studies" / "tiny-study" / "best.yaml").is_file()
+    expected = {}  # the median start-to-end seconds of each finished state's trials
+    for state in FINISHED:
+        spans = [
+            (t.datetime_complete - t.datetime_start).total_seconds()
+            for t in study.get_trials(states=(state,))
+        ]
+        if spans:
+            expected[state.name.lower()] = statistics.median(spans)
+    assert outcome.cost_s == pytest.approx(expected) and all(cost > 0 for cost in expected.values())
     with pytest.raises(HarnessError, match="--trials, --jobs and --seeds-per-trial"):
         TuneSettings(TINY, trials=0)
     journal = tmp_path / "docs" / "studies" / "kept" / "journal.log"  # a folder that does not exist yet
