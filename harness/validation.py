@@ -85,10 +85,13 @@ def top_trials(study: optuna.Study, count: int) -> list[FrozenTrial]:
 def choose(candidates: list[Candidate], wall_limit: float | None = None) -> Candidate:
     """The robust choice: the best worst seed, then the best mean, then the shortest median wall time
     (many configurations tie at 500 on every seed; the faster one is the better tuned row), then the
-    best study value; with ``wall_limit``, among the candidates whose median wall is within it when
-    any is (the bar asks for both)."""
-    within = [c for c in candidates if wall_limit is None or c.wall <= wall_limit] or candidates
-    return max(within, key=lambda c: (c.worst, c.mean, -c.wall, c.value))
+    best study value; with ``wall_limit``, among the candidates that pass the bar (every seed solved
+    and the median wall within the limit) when any does, since the bar asks for both."""
+    passing = [
+        c for c in candidates if c.solved == len(c.scores) and (wall_limit is None or c.wall <= wall_limit)
+    ]
+    pool = passing if wall_limit is not None and passing else candidates
+    return max(pool, key=lambda c: (c.worst, c.mean, -c.wall, c.value))
 
 
 def validate(

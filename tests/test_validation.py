@@ -104,6 +104,8 @@ def test_within_a_wall_limit_the_validation_chooses_the_robust_configuration_tha
     assert choose([slow, fits, shaky]) is slow  # no limit: the best worst seed
     assert choose([slow, fits, shaky], wall_limit=35.0) is fits
     assert choose([slow], wall_limit=35.0) is slow  # none fits: the robust one all the same
+    # none passes both halves of the bar: the robust choice, whatever the wall
+    assert choose([slow, shaky], wall_limit=35.0) is slow
 
 
 def test_a_wall_limit_makes_slow_trials_infeasible_and_puts_feasible_ones_first(tmp_path):
