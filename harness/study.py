@@ -44,7 +44,8 @@ whose seeds' median training wall time (evaluations during training included, as
 report counts it; ``seed_walls`` in trials.csv) exceeds it is infeasible (Optuna's
 ``Trial.set_constraint``). TPE then samples away from such configurations, ``best_trial`` skips
 them, and the validation stage validates feasible trials first and chooses among candidates that
-pass the bar (every validation seed solved, the wall within the limit) when any does. The limit is this machine's: half the zoo row's median wall in a reproduce run.
+pass the bar (every validation seed solved, the wall within the limit) when any does.
+The limit is this machine's: half the zoo row's median wall in a reproduce run.
 
 ``trial.test`` (optional) is merged into the experiment's ``test`` section, e.g. ``{batch: 10}``:
 the periodic evaluations then play their episodes side by side (harness.episodes), a speed
