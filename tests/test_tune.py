@@ -42,6 +42,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 DATA = Path(__file__).parent / "data"
 TINY, NAN = str(DATA / "tiny-study.yaml"), str(DATA / "nan-study.yaml")
+LONG = str(DATA / "tiny-study-long.yaml")  # 5,000-step trials
 
 
 def tune(*args: str, cwd: Path, wait: bool = True, **popen):
@@ -233,7 +234,7 @@ def test_two_workers_share_one_postgres_study(tmp_path, postgres_url):
 def test_killed_worker_trial_is_failed_and_retried(tmp_path, postgres_url):
     name = "killed"
     worker_args = (
-        TINY,
+        LONG,  # a trial outlasts the kill below (a tiny-study trial can finish before it)
         "--storage",
         postgres_url,
         "--study-name",
