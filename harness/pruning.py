@@ -17,8 +17,6 @@ MedianPruner.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import optuna
 from optuna.pruners import MedianPruner
@@ -36,16 +34,6 @@ class PeerMedianPruner(MedianPruner):
     :param interval_steps: judge every this many steps after the warm-up.
     :param n_min_trials: at least this many peers must have a value at the step.
     """
-
-    def __init__(
-        self,
-        n_startup_trials: int = 5,
-        n_warmup_steps: int = 0,
-        interval_steps: int = 1,
-        *,
-        n_min_trials: int = 1,
-    ) -> None:
-        super().__init__(n_startup_trials, n_warmup_steps, interval_steps, n_min_trials=n_min_trials)
 
     def peers(self, study: optuna.Study, trial: FrozenTrial, step: int) -> list[FrozenTrial]:
         """The trials ``trial`` is judged against at ``step``: completed ones, and running ones (not
@@ -81,7 +69,5 @@ class PeerMedianPruner(MedianPruner):
         )
         if len(at_step) < self._n_min_trials or np.isnan(at_step).all():
             return False
-        median = float(np.nanpercentile(at_step, 50))
-        if math.isnan(median):
-            return False
+        median = float(np.nanpercentile(at_step, 50))  # not NaN: some value at the step is a number
         return best < median if maximize else best > median

@@ -259,12 +259,11 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
     best = write_outputs(study, study_def, settings.study_dir)
     validated = None
     if settings.validate and not failures:
-        from harness.validation import choose, validate
+        from harness.validation import validate
 
-        candidates = validate(
+        chosen = validate(
             study, study_def, settings.study_dir, settings.validate, settings.jobs, settings.progress
         )
-        chosen = choose(candidates, study_def.wall_limit)
         validated = {
             "trial": chosen.trial,
             "scores": chosen.scores,

@@ -87,17 +87,17 @@ def choose(candidates: list[Candidate], wall_limit: float | None = None) -> Cand
     (many configurations tie at 500 on every seed; the faster one is the better tuned row), then the
     best study value; with ``wall_limit``, among the candidates that pass the bar (every seed solved
     and the median wall within the limit) when any does, since the bar asks for both."""
-    passing = [
-        c for c in candidates if c.solved == len(c.scores) and (wall_limit is None or c.wall <= wall_limit)
-    ]
-    pool = passing if wall_limit is not None and passing else candidates
-    return max(pool, key=lambda c: (c.worst, c.mean, -c.wall, c.value))
+    if wall_limit is not None:
+        passing = [c for c in candidates if c.solved == len(c.scores) and c.wall <= wall_limit]
+        candidates = passing or candidates
+    return max(candidates, key=lambda c: (c.worst, c.mean, -c.wall, c.value))
 
 
 def validate(
     study: optuna.Study, study_def: StudyDef, study_dir: Path, count: int, jobs: int, progress: bool = True
-) -> list[Candidate]:
-    """Train and test the top ``count`` trials on every validation seed (resumable); write the outputs."""
+) -> Candidate:
+    """Train and test the top ``count`` trials on every validation seed (resumable); write the outputs
+    and return the chosen candidate."""
     from harness.reproduce import Job, run_jobs
 
     folder = study_dir / "validation"
@@ -136,14 +136,14 @@ def validate(
         )
         for trial in trials
     ]
-    write_validation(study, study_def, study_dir, candidates)
-    return candidates
+    return write_validation(study, study_def, study_dir, candidates)
 
 
 def write_validation(
     study: optuna.Study, study_def: StudyDef, study_dir: Path, candidates: list[Candidate]
-) -> None:
-    """validation.csv, validation.md and best.yaml (the chosen trial, its validation scores kept)."""
+) -> Candidate:
+    """validation.csv, validation.md and best.yaml (the chosen trial, its validation scores kept);
+    the chosen candidate (:func:`choose`, with the study's wall limit)."""
     seeds = [f"seed_{seed}" for seed in VALIDATION_SEEDS]
     lines = [",".join(["trial", "value", *seeds, "mean", "worst", "solved", "median_wall_s"])]
     table = [
@@ -180,3 +180,4 @@ def write_validation(
         "median_training_s": round(best.wall, 2),
     }
     write_atomic(study_dir / "best.yaml", dump_yaml(tuned_experiment(study, study_def, trial, validation)))
+    return best

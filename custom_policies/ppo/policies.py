@@ -91,6 +91,16 @@ def _mlp(sequential: nn.Module) -> Layers | None:
     return [(linear, ACTIVATIONS[type(act)]) for linear, act in pairs]  # type: ignore[misc]
 
 
+def clip_terms(
+    log_prob: th.Tensor, old_log_prob: th.Tensor, advantages: th.Tensor, clip_range: float
+) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
+    """PPO's probability ratio and the two terms of its clipped objective, ratio * A and
+    clip(ratio, 1 - c, 1 + c) * A; -L_CLIP is ``-th.min(unclipped, clipped).mean()``."""
+    ratio = th.exp(log_prob - old_log_prob)
+    clipped = th.clamp(ratio, 1 - clip_range, 1 + clip_range)
+    return ratio, ratio * advantages, clipped * advantages
+
+
 def _one_kind(layers: Layers) -> str | None:
     kinds = {ACTIVATION_NAMES[activation] for _, activation in layers}
     return kinds.pop() if len(kinds) == 1 else None
@@ -202,9 +212,7 @@ class LeanActorCritic:
         the logits, then :func:`~custom_policies.dense.dense_backward`. Needs
         :attr:`actor_activation`."""
         assert self.actor_activation is not None, "one kind of activation in the actor"
-        ratio = th.exp(actor.log_prob - old_log_prob)
-        clipped = th.clamp(ratio, 1 - clip_range, 1 + clip_range)
-        unclipped_term, clipped_term = ratio * advantages, clipped * advantages
+        ratio, unclipped_term, clipped_term = clip_terms(actor.log_prob, old_log_prob, advantages, clip_range)
         loss = -th.min(unclipped_term, clipped_term).mean()
         grad = th.ones_like(loss).neg()  # NegBackward0 of the root's ones
         grad = grad.expand(unclipped_term.shape) / unclipped_term.numel()  # MeanBackward0

@@ -15,7 +15,7 @@ from stable_baselines3.common.policies import BasePolicy
 from custom_policies.flat import lean_step
 from custom_policies.optimizers import flat_counterpart
 from custom_policies.ppo.buffers import RewardToGoRolloutBuffer
-from custom_policies.ppo.policies import ActorPass, PaperActorCriticPolicy
+from custom_policies.ppo.policies import ActorPass, PaperActorCriticPolicy, clip_terms
 
 
 class PaperPPO(PPO):
@@ -73,7 +73,6 @@ class PaperPPO(PPO):
         assert isinstance(policy, PaperActorCriticPolicy), "PaperPPO needs a PaperActorCriticPolicy"
         # SB3 types optimizer_class as type[Optimizer], whose base __init__ takes no lr; every
         # concrete optimizer does (SB3's own policies ignore the same call).
-        policy.optimizer_class = flat_counterpart(policy.optimizer_class)
         policy.optimizer = policy.optimizer_class(
             policy.actor_parameters(),
             lr=self.lr_schedule(1),  # type: ignore[call-arg]
@@ -95,9 +94,8 @@ class PaperPPO(PPO):
         self, log_prob: th.Tensor, advantages: th.Tensor, old_log_prob: th.Tensor, clip_range: float
     ) -> th.Tensor:
         """-L_CLIP of the current log-probabilities."""
-        ratio = th.exp(log_prob - old_log_prob)
-        clipped = th.clamp(ratio, 1 - clip_range, 1 + clip_range)
-        return -th.min(ratio * advantages, clipped * advantages).mean()
+        _, unclipped, clipped = clip_terms(log_prob, old_log_prob, advantages, clip_range)
+        return -th.min(unclipped, clipped).mean()
 
     def train(self) -> None:
         """The paper's update, with each network evaluation done once.
@@ -137,14 +135,15 @@ class PaperPPO(PPO):
         policy = self.policy
         assert isinstance(policy, PaperActorCriticPolicy), "checked in _setup_model"
         lean = policy.lean() if isinstance(self.action_space, spaces.Discrete) else None
-        dense_actor = lean is not None and lean.actor_activation is not None
-        dense_critic = lean is not None and lean.critic_activation is not None
+        # The lean path where each network's backward is written out (one kind of activation).
+        actor_lean = lean if lean is not None and lean.actor_activation is not None else None
+        critic_lean = lean if lean is not None and lean.critic_activation is not None else None
 
         def actor_forward() -> tuple[th.Tensor, ActorPass | None]:
             """The log-probabilities of the taken actions (with a graph, unless the actor's backward
             is written out: then with what that needs)."""
-            if lean is not None and dense_actor:
-                actor = lean.actor_pass(obs, actions)
+            if actor_lean is not None:
+                actor = actor_lean.actor_pass(obs, actions)
                 return actor.log_prob, actor
             if lean is not None:  # the same calls without module dispatch
                 return lean.log_prob(obs, actions), None
@@ -160,14 +159,14 @@ class PaperPPO(PPO):
             if not (actor_runs or critic_runs):
                 break
             graphed: list[th.Tensor] = []  # the losses autograd differentiates (one backward pass)
-            if actor_runs and lean is not None and actor_pass is not None:  # gradients written out
-                actor_loss = lean.clip_loss_and_grad(actor_pass, old_log_prob, advantages, clip_range)
+            if actor_runs and actor_lean is not None and actor_pass is not None:  # gradients written out
+                actor_loss = actor_lean.clip_loss_and_grad(actor_pass, old_log_prob, advantages, clip_range)
             elif actor_runs:
                 actor_loss = self._actor_loss(log_prob, advantages, old_log_prob, clip_range)
                 self.policy.optimizer.zero_grad(set_to_none=False)
                 graphed.append(actor_loss)
-            if critic_runs and lean is not None and dense_critic:  # gradients written out
-                value_loss = lean.value_loss_and_grad(obs, data.returns)
+            if critic_runs and critic_lean is not None:  # gradients written out
+                value_loss = critic_lean.value_loss_and_grad(obs, data.returns)
             elif critic_runs:
                 value_loss = F.mse_loss(critic_values(), data.returns)
                 self.critic_optimizer.zero_grad(set_to_none=False)
