@@ -20,6 +20,15 @@ from harness.envs import make_vec_env
 th.set_num_threads(1)  # small networks: one thread is fastest and leaves the other core to subprocesses
 
 
+@pytest.fixture(autouse=True)
+def one_torch_thread():
+    """Each test starts on one torch thread: an in-process ``run_study`` with one job gives its worker
+    both cores (harness.pool.threads_per_worker), which otherwise lasted into the tests after it (the
+    denormal-flushing test, which flushes only with one thread, then failed when run after them)."""
+    th.set_num_threads(1)
+    yield
+
+
 def build(experiment: str, *overrides: str, seed: int = 0):
     """A model of ``experiment`` (with ``--set`` style overrides) on its vectorised env."""
     config = load_experiment(experiment, overrides)
