@@ -8,7 +8,9 @@
    tensors fused into one compiled pass, kept heap). Each variant runs in its own spawned process,
    since the allocator setting is process-wide. Also shown: fp32 with the fast path's layout,
    optimizer and heap, to separate what bf16 adds, and the fast path with RMSprop in eager chunks,
-   to separate what the fused pass adds. Goal: fast / plain <= 0.15.
+   to separate what the fused pass adds, and the fast path with autograd's backward through the dense
+   head too (the plain variant's), to separate what the written-out head adds (the products over
+   s's rows only, the weight gradient written once in place). Goal: fast / plain <= 0.15.
 3. Env steps/s during training of cnn-dqn-stack (after learning_starts) and cnn-ppo.
 4. The fast renderer (env.renderer: fast, harness.fast_render) against render() + PixelObservation,
    both timed in this run on the same visited states: frames/s one state per call (the per-env
@@ -49,7 +51,9 @@ VARIANTS = {
     "fp32, fast layout/optimizer/heap": ["algo.precision=fp32"],
     "fast path (bf16)": ["algo.precision=bf16"],
     "fast path, RMSprop in eager chunks": ["algo.precision=bf16", "policy.optimizer_kwargs.fuse_large=false"],
+    "fast path, autograd's dense head": ["algo.precision=bf16"],
 }
+AUTOGRAD = ("plain fp32", "fast path, autograd's dense head")  # autograd for the whole network
 
 
 def frame_costs(frames: int, rounds: int = 3) -> dict[str, float]:
@@ -103,6 +107,8 @@ def _cnn_step_times(variant: str, steps: int, threads: int, out: mp.Queue) -> No
     if not fast:  # torch's own RMSprop with the same settings
         kwargs = {k: v for k, v in config.policy["optimizer_kwargs"].items() if k != "fuse_large"}
         model.policy.optimizer = th.optim.RMSprop(model.q_net.parameters(), lr=2.5e-4, **kwargs)
+    if variant in AUTOGRAD:
+        model._dense = None  # autograd's backward through the whole network, as SB3's DQN.train runs it
     model.set_logger(Logger(folder=None, output_formats=[]))
     obs = env.reset()
     for _ in range(200):  # real frames from random play
@@ -182,6 +188,8 @@ def cnn_section(steps: int, threads: int) -> None:
     print(f"  bf16 alone: {fast / times['fp32, fast layout/optimizer/heap']:.3f} of fp32 on the same path")
     chunked = times["fast path, RMSprop in eager chunks"]
     print(f"  the fused RMSprop pass alone: {fast / chunked:.3f} of the eager chunks on the same path")
+    autograd = times["fast path, autograd's dense head"]
+    print(f"  the written-out dense head alone: {fast / autograd:.3f} of autograd's on the same path")
 
 
 def visited_states(count: int, seed: int = 0) -> np.ndarray:

@@ -22,8 +22,12 @@ ACTIVATION_BACKWARD: dict[str, Callable[[th.Tensor, th.Tensor], th.Tensor]] = {
 
 
 def dense_backward(
-    layers: list[nn.Linear], grad: th.Tensor, inputs: list[th.Tensor], activation: str
-) -> None:
+    layers: list[nn.Linear],
+    grad: th.Tensor,
+    inputs: list[th.Tensor],
+    activation: str,
+    input_grad: bool = False,
+) -> th.Tensor | None:
     """Write each parameter's gradient of the loss whose gradient with respect to the network's
     output is ``grad``, for ``layers`` (Linear, activation, ..., Linear) whose forward pass saw
     ``inputs`` (each layer's input: the observations, then each activation's output).
@@ -36,6 +40,11 @@ def dense_backward(
     the weight is.
 
     :param activation: ``relu`` or ``tanh``, the activation between the layers.
+    :param input_grad: also return the gradient with respect to the first layer's input (the
+        features a convolutional trunk made, whose own backward autograd then runs), for the
+        first rows only, as ``grad.mm(weight)``: what autograd's AddmmBackward0 computes, without
+        the products for rows whose gradient is zero.
+    :return: that input gradient, or None.
     """
     backward = ACTIVATION_BACKWARD[activation]
     rows = len(grad)
@@ -47,6 +56,8 @@ def dense_backward(
                 param.grad = th.empty_like(param)
         th.mm(grad.t(), layer_input, out=layer.weight.grad)  # AddmmBackward0: mat1.t().mm(grad), .t()
         th.sum(grad, 0, out=layer.bias.grad)
-        if index > 0:
+        if index > 0 or input_grad:
             grad = grad.mm(layer.weight)  # AddmmBackward0: grad.mm(mat2.t()), mat2 = weight.t()
+        if index > 0:
             grad = backward(grad, layer_input)
+    return grad if input_grad else None

@@ -93,6 +93,33 @@ def test_written_out_backward_is_autogradss_bit_for_bit(experiment, overrides):
     assert th.equal(params[0], params[1])
 
 
+@pytest.mark.parametrize(
+    ("experiment", "overrides"),
+    [
+        ("cnn-dqn", ("env.downsample=8",)),  # the paper's CNN on 30x75 frames, online target, bf16 convs
+        ("cnn-dqn", ("env.downsample=8", "algo.precision=fp32", "algo.channels_last=false")),
+        ("cnn-dqn-stack", ("algo.max_grad_norm=null",)),  # NatureCNN, double, a target network, Huber
+    ],
+)
+def test_written_out_head_after_a_cnn_is_autograds_bit_for_bit(experiment, overrides):
+    """A CNN's dense head written out (the CNN's backward by autograd): parameters after 40 gradient
+    steps equal autograd's for the whole network exactly, and so do the episodes."""
+    params, used, scores = [], [], []
+    for dense in (True, False):
+        model = build(
+            experiment, "policy.net_arch=[32]", "algo.learning_starts=60", "algo.buffer_size=200", *overrides
+        )
+        if not dense:
+            model._dense = None  # decided: autograd
+        model.learn(100)
+        used.append(model._dense is not None)
+        params.append(th.cat([p.detach().reshape(-1) for p in model.q_net.parameters()]))  # channels_last
+        scores.append([info["r"] for info in model.ep_info_buffer])
+    assert used == [True, False]
+    assert th.equal(params[0], params[1])
+    assert scores[0] == scores[1] and len(scores[0]) > 1
+
+
 def test_compiled_step_trains_and_learns_the_same_loss_scale():
     """algo.compile: the compiled loss and update run (no fallback) and give eager's loss to rounding."""
     losses = {}

@@ -19,7 +19,7 @@ from custom_policies.compiled import CompiledStep
 from custom_policies.dqn.buffers import LeanReplayBuffer
 from custom_policies.dqn.dense_step import DenseGradient
 from custom_policies.dqn.losses import LOSSES, Loss, keras_accuracy, loss_and_grad, td_targets
-from custom_policies.dqn.policies import PaperQNetwork, PaperQPolicy, dense_layers, dense_values
+from custom_policies.dqn.policies import PaperQNetwork, PaperQPolicy, dense_layers
 from custom_policies.flat import lean_step
 from custom_policies.lean import flushed_denormals
 from custom_policies.metrics import ReportsStepMetrics, RunningMeans
@@ -264,24 +264,24 @@ class PaperDQN(ReportsStepMetrics, DQN):
         dones: th.Tensor,
         discounts: th.Tensor | float,
     ) -> tuple[th.Tensor, th.Tensor]:
-        """:meth:`_loss_and_accuracy` and its backward pass for a dense ReLU network, without autograd.
+        """:meth:`_loss_and_accuracy` and its backward pass for a dense ReLU network or head, without
+        autograd for the dense layers (a features extractor before them runs through autograd).
 
         The gradients written are autograd's, bit for bit (:mod:`custom_policies.dqn.dense_step`).
         """
         with th.no_grad():
             if self.target_mode == "target":  # s' goes through the target network only
                 q_values, inputs = dense.forward(obs)
-                next_values = dense_values(dense.target_layers, next_obs).max(dim=1).values
+                next_values = dense.target_values(next_obs).max(dim=1).values
             else:  # s and s' in one pass of the online network: one call per layer, the same rows
                 rows = len(obs)
-                both, inputs = dense.forward(th.cat((obs, next_obs)))
+                both, inputs = dense.forward(obs, next_obs)
                 q_values, next_online = both[:rows], both[rows:]
                 if self.target_mode == "online":
                     next_values = next_online.max(dim=1).values
                 else:
                     next_actions = next_online.argmax(dim=1, keepdim=True)
-                    next_target = dense_values(dense.target_layers, next_obs)
-                    next_values = next_target.gather(1, next_actions).squeeze(1)
+                    next_values = dense.target_values(next_obs).gather(1, next_actions).squeeze(1)
             actions = actions.long()
             targets = td_targets(rewards, dones, discounts, next_values)
             loss, grad = loss_and_grad(self.loss, q_values, actions, targets)
@@ -327,11 +327,17 @@ class PaperDQN(ReportsStepMetrics, DQN):
         return self._steps
 
     def _dense_gradient(self) -> DenseGradient | None:
-        """The written-out backward pass where it applies (a dense ReLU network, eager, no clipping)."""
+        """The written-out backward pass where it applies (a dense ReLU network or head after a
+        features extractor, eager, no clipping)."""
         if self._dense is False:
-            layers = dense_layers(self.q_net) if not self.compile and self.max_grad_norm is None else None
-            target = dense_layers(self.q_net_target) if layers is not None else None
-            self._dense = DenseGradient(layers, target) if layers is not None and target is not None else None
+            self._dense = None
+            head = self._convolutional
+            eager = not self.compile and self.max_grad_norm is None
+            layers = dense_layers(self.q_net, head) if eager else None
+            target = dense_layers(self.q_net_target, head) if layers is not None else None
+            if layers is not None and target is not None:
+                trunks = (self.q_net, self.q_net_target) if head else None
+                self._dense = DenseGradient(layers, target, trunks)  # type: ignore[arg-type]  # PaperQNetworks
         return self._dense
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:

@@ -61,11 +61,17 @@ class DuelingQNetwork(PaperQNetwork):
         return self.value_head(hidden) + advantage - advantage.mean(dim=1, keepdim=True)
 
 
-def dense_layers(q_net: nn.Module) -> list[nn.Linear] | None:
-    """The Linear layers of a plain dense ReLU Q-network (Linear, ReLU, ..., Linear), or None."""
+def dense_layers(q_net: nn.Module, head: bool = False) -> list[nn.Linear] | None:
+    """The Linear layers of a plain dense ReLU Q-network (Linear, ReLU, ..., Linear), or None.
+
+    :param head: accept any features extractor before them (a CNN: the caller then runs it), and
+        give the layers of the head alone; by default the network must be those layers alone
+        (SB3's FlattenExtractor, no autocast).
+    """
     if type(q_net) is not PaperQNetwork or isinstance(q_net, DuelingQNetwork):
         return None
-    if not isinstance(q_net.features_extractor, FlattenExtractor) or q_net.features_dtype is not None:
+    alone = isinstance(q_net.features_extractor, FlattenExtractor) and q_net.features_dtype is None
+    if not (head or alone):
         return None
     modules = list(q_net.q_net)
     linears = modules[0::2]
