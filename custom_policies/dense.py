@@ -50,14 +50,16 @@ def dense_backward(
     rows = len(grad)
     for index in range(len(layers) - 1, -1, -1):
         layer = layers[index]
+        weight, bias = layer.weight, layer.bias  # one module attribute lookup each
         layer_input = inputs[index][:rows]
-        for param in (layer.weight, layer.bias):
-            if param.grad is None:
-                param.grad = th.empty_like(param)
-        th.mm(grad.t(), layer_input, out=layer.weight.grad)  # AddmmBackward0: mat1.t().mm(grad), .t()
-        th.sum(grad, 0, out=layer.bias.grad)
+        if weight.grad is None:
+            weight.grad = th.empty_like(weight)
+        if bias.grad is None:
+            bias.grad = th.empty_like(bias)
+        th.mm(grad.t(), layer_input, out=weight.grad)  # AddmmBackward0: mat1.t().mm(grad), .t()
+        th.sum(grad, 0, out=bias.grad)
         if index > 0 or input_grad:
-            grad = grad.mm(layer.weight)  # AddmmBackward0: grad.mm(mat2.t()), mat2 = weight.t()
+            grad = grad.mm(weight)  # AddmmBackward0: grad.mm(mat2.t()), mat2 = weight.t()
         if index > 0:
             grad = backward(grad, layer_input)
     return grad if input_grad else None

@@ -92,18 +92,32 @@ class KeypointCNN(BaseFeaturesExtractor):
     :param keypoints: feature maps, each giving one (x, y) keypoint: ``2 * keypoints`` features.
     :param stride: the first convolution's stride; 4 on 60x150 frames gives the maps of stride 2
         on 30x75 frames, from every pixel of the finer frame.
+    :param per_frame: run the CNN on each stacked frame alone (one shared CNN, the frames as a
+        batch) and give each frame's keypoints: ``2 * keypoints * C`` features. A keypoint then
+        marks one frame's cart or pole, so a velocity is exactly the difference of two features.
+        False mixes the frames in the first convolution.
+    :param channels: the first convolution's feature maps.
     """
 
     mode_free = True  # its forward never reads self.training (custom_policies.lean)
 
-    def __init__(self, observation_space: spaces.Box, keypoints: int = 32, stride: int = 2) -> None:
-        super().__init__(observation_space, keypoints * 2)
+    def __init__(
+        self,
+        observation_space: spaces.Box,
+        keypoints: int = 32,
+        stride: int = 2,
+        per_frame: bool = False,
+        channels: int = 16,
+    ) -> None:
+        frames, rows, cols = observation_space.shape
+        super().__init__(observation_space, keypoints * 2 * (frames if per_frame else 1))
+        self.per_frame = per_frame
         self.cnn = nn.Sequential(
-            nn.Conv2d(observation_space.shape[0], 16, kernel_size=max(3, stride), stride=stride),
+            nn.Conv2d(1 if per_frame else frames, channels, kernel_size=max(3, stride), stride=stride),
             nn.ReLU(),
-            nn.Conv2d(16, keypoints, kernel_size=3, padding=1),
+            nn.Conv2d(channels, keypoints, kernel_size=3, padding=1),
         )
-        _, rows, cols = output_shape(self.cnn, observation_space.shape)
+        _, rows, cols = output_shape(self.cnn, (1 if per_frame else frames, rows, cols))
         self.log_temperature = nn.Parameter(th.zeros(keypoints))
         xs, ys = th.linspace(-1.0, 1.0, cols), th.linspace(-1.0, 1.0, rows)
         grid = th.stack((xs.repeat(rows), ys.repeat_interleave(cols)), 1)
@@ -111,5 +125,8 @@ class KeypointCNN(BaseFeaturesExtractor):
         self.register_buffer("grid", grid, persistent=False)  # (rows * cols, 2): each cell's (x, y)
 
     def forward(self, observations: th.Tensor) -> th.Tensor:
+        batch = observations.shape[0]
+        if self.per_frame:  # (B, C, H, W) -> (B * C, 1, H, W): each frame through the same CNN
+            observations = observations.reshape(-1, 1, *observations.shape[2:])
         logits = self.cnn(observations).flatten(2) * self.log_temperature.exp()[:, None]
-        return (th.softmax(logits, dim=-1) @ self.grid).flatten(1)
+        return (th.softmax(logits, dim=-1) @ self.grid).reshape(batch, -1)

@@ -2,7 +2,9 @@
 
 ChunkedRMSprop: for the paper's 134M-parameter CNN, torch's RMSprop allocates temporaries the size of
 the dense layer at every step; updating in cache-sized chunks, in place, removes them, and the
-small tensors of a dense network go through torch's list kernels in one call each. With
+small tensors of a dense network are updated as one flat buffer. Where the native kernel runs
+(:mod:`custom_policies.native`: a C loop, built once per machine, checked against torch's kernels),
+each update of a contiguous buffer is one pass over memory instead of six, bit for bit. With
 ``fuse_large``, each large tensor's update is instead one torch.compile'd loop (a single pass over
 parameter, gradient and square average, at memory speed): equal to torch's within fp32 rounding
 (fused multiply-adds), not bit for bit.
@@ -17,8 +19,10 @@ from typing import Any
 import torch as th
 from torch.optim.optimizer import _get_scalar_dtype
 
+from custom_policies import native
 from custom_policies.compiled import CompiledStep, compile_available
 from custom_policies.flat import FlatStep, FlatViews
+from custom_policies.native import torch_rmsprop
 
 
 def zero_safe_root(dtype: th.dtype, eps: float) -> float | None:
@@ -66,6 +70,9 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
     def _setup(self, fuse_large: bool) -> None:
         self._views = FlatViews(("square_avg", "step"))  # the tensors up to chunk size, per group
         self._denominators: dict[int, th.Tensor] = {}
+        # (params, flat buffers) of a one-group optimizer whose last update was one native pass over
+        # the group's flat buffer: the next one goes straight there (:meth:`_planned_update`).
+        self._plan: tuple[list[th.Tensor], dict[str, th.Tensor]] | None = None
         self._fused = CompiledStep(
             functools.partial(self._update, out=None),  # whole tensors: one compiled loop, no temporaries
             "RMSprop update of the large tensors",
@@ -87,14 +94,17 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
         lr: float,
         out: th.Tensor | None,
     ) -> None:
-        """torch's RMSprop arithmetic (no momentum, not centered), the denominator written to ``out``."""
-        square_avg.mul_(alpha).addcmul_(grad, grad, value=1 - alpha)
+        """torch's RMSprop arithmetic (no momentum, not centered), the denominator written to ``out``;
+        the square root of max(v, tiny) where that is the same (:func:`zero_safe_root`)."""
+        torch_rmsprop(param, grad, square_avg, alpha, eps, lr, zero_safe_root(square_avg.dtype, eps), out)
+
+    @staticmethod
+    def _native_update(
+        param: th.Tensor, grad: th.Tensor, square_avg: th.Tensor, alpha: float, eps: float, lr: float
+    ) -> bool:
+        """:meth:`_update` in one native pass (:mod:`custom_policies.native`, the same bits), or False."""
         floor = zero_safe_root(square_avg.dtype, eps)
-        if floor is not None:  # sqrt(v) + eps, with zeros kept out of torch's slow sqrt path
-            denominator = th.clamp_min(square_avg, floor, out=out).sqrt_()
-        else:
-            denominator = th.sqrt(square_avg, out=out)
-        param.addcdiv_(grad, denominator.add_(eps), value=-lr)
+        return native.rmsprop_update(param, grad, square_avg, alpha, eps, lr, floor)
 
     @th.no_grad()
     def update(self) -> None:
@@ -102,6 +112,8 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
         torch's profiling wrapper and hooks around ``step`` (see :func:`~custom_policies.flat.lean_step`)."""
         if not self._plain():
             self._torch_step()
+            return
+        if self._planned_update():
             return
         for index, group in enumerate(self.param_groups):
             lr, alpha, eps = group["lr"], group["alpha"], group["eps"]
@@ -125,7 +137,7 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
                     self._update(param, grad, square_avg, alpha, eps, lr, out=None)  # e.g. channels_last
                 elif self._fused.enabled and compile_available():
                     self._fused(param, grad, square_avg, alpha, eps, lr)
-                else:
+                elif not self._native_update(param, grad, square_avg, alpha, eps, lr):
                     out = param.new_empty(self.chunk_elements)  # reused by every chunk
                     for p, g, s in zip(
                         *(t.view(-1).split(self.chunk_elements) for t in (param, grad, square_avg)),
@@ -138,6 +150,14 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
                 flat = self._views.of(index, small[0], self.state)
                 if flat is not None:  # one pass of each kernel over all of them
                     flat["step"].add_(1)
+                    if self._native_update(flat["param"], flat["grad"], flat["square_avg"], alpha, eps, lr):
+                        if (
+                            len(self.param_groups) == 1
+                            and not steps
+                            and len(small[0]) == len(group["params"])
+                        ):
+                            self._plan = (group["params"], flat)
+                        continue
                     out = self._denominators.get(index)
                     if out is None or out.shape != flat["param"].shape:
                         out = self._denominators[index] = th.empty_like(flat["param"])
@@ -145,6 +165,29 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
                 else:
                     th._foreach_add_(small[3], 1)
                     self._update_small(*small[:3], alpha=alpha, eps=eps, lr=lr)
+
+    def _planned_update(self) -> bool:
+        """The update as one native pass over the flat buffer the last one used, where nothing it
+        covers has changed (the group, every gradient, the state, every tensor's address); False
+        otherwise, and :meth:`update` then goes the long way. Saves the per-tensor bookkeeping:
+        about a tenth of the paper network's update."""
+        if self._plan is None:
+            return False
+        params, flat = self._plan
+        groups, state = self.param_groups, self.state
+        if len(groups) != 1 or groups[0]["params"] is not params:
+            return False
+        if any(p.grad is None or p not in state for p in params):
+            return False
+        if self._views.of(0, params, state) is not flat:  # a tensor was replaced
+            return False
+        group = groups[0]
+        alpha, eps, lr = group["alpha"], group["eps"], group["lr"]
+        # The buffers passed native.rmsprop_update's checks when the plan was made, and are the same.
+        floor = zero_safe_root(flat["param"].dtype, eps)
+        native.planned_rmsprop_update(flat["param"], flat["grad"], flat["square_avg"], alpha, eps, lr, floor)
+        flat["step"].add_(1)
+        return True
 
     @staticmethod
     def _update_small(

@@ -239,3 +239,24 @@ def test_paper_cnn_pools_before_relu_with_identical_outputs_and_gradients():
         grads.append((out.detach(), conv1.weight.grad.clone(), conv2.weight.grad.clone()))
     for ours, paper in zip(*grads, strict=True):
         assert th.equal(ours, paper)
+
+
+def test_keypoint_cnn_per_frame_gives_each_frame_its_own_keypoints():
+    """per_frame: one CNN over each stacked frame alone, 2 * keypoints features per frame; changing
+    the newest frame changes only the newest frame's features."""
+    from gymnasium import spaces
+
+    from custom_policies.extractors import KeypointCNN
+
+    space = spaces.Box(0, 1, (4, 30, 75), np.float32)
+    mixed = KeypointCNN(space, keypoints=8, channels=8)
+    split = KeypointCNN(space, keypoints=8, channels=8, per_frame=True)
+    assert mixed.features_dim == 16 and split.features_dim == 64
+    frames = (th.rand(3, 4, 30, 75, generator=th.Generator().manual_seed(0)) > 0.9).float()
+    changed = frames.clone()
+    changed[:, 3] = 1 - changed[:, 3]
+    with th.no_grad():
+        before, after = split(frames), split(changed)
+    assert before.shape == (3, 64)
+    assert th.equal(before[:, :48], after[:, :48]) and not th.equal(before[:, 48:], after[:, 48:])
+    assert before.abs().max() <= 1  # expected positions in [-1, 1]

@@ -280,6 +280,7 @@ def test_lean_replay_buffer_samples_sb3s_batches_without_sharing_its_arrays():
     model.learn(300)
     lean = model.replay_buffer
     assert isinstance(lean, LeanReplayBuffer)
+    lean.timeouts[::3] = lean.dones[::3]  # some episode ends are time limits: their dones are masked
     sb3s = ReplayBuffer(lean.buffer_size, lean.observation_space, lean.action_space, device="cpu")
     for name in ("observations", "next_observations", "actions", "rewards", "dones", "timeouts"):
         setattr(sb3s, name, getattr(lean, name).copy())
@@ -287,7 +288,8 @@ def test_lean_replay_buffer_samples_sb3s_batches_without_sharing_its_arrays():
     batches = []
     for buffer in (lean, sb3s):
         np.random.seed(7)  # SB3 samples indices from numpy's global generator
-        batches.append(buffer.sample(32))
+        batches.append(buffer.sample(256))  # most of the 300 stored: masked and unmasked dones
+        batches[-1] = (*batches[-1], th.tensor(np.random.random()))  # and leaves it where SB3 does
     for ours, theirs in zip(*batches, strict=True):
         if ours is not None:
             assert ours.dtype == theirs.dtype and th.equal(ours, theirs)

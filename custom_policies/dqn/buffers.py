@@ -1,21 +1,45 @@
-"""SB3's replay buffer, handing its sampled batches to torch without a second copy."""
+"""SB3's replay buffer, sampling one env's transitions with fewer copies and calls."""
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 import torch as th
 from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.type_aliases import ReplayBufferSamples
+from stable_baselines3.common.vec_env import VecNormalize
 
 
 class LeanReplayBuffer(ReplayBuffer):
-    """SB3's ``ReplayBuffer`` whose samples share memory with the arrays ``_get_samples`` builds.
+    """SB3's ``ReplayBuffer``, with the same samples and the same random draws, made cheaper.
 
-    Every array SB3's ``_get_samples`` converts is fresh (fancy indexing and arithmetic copy), so on
-    the CPU the tensor can use it in place (``torch.from_numpy``) instead of copying it again: five
-    copies a gradient step fewer, the same values and the same random draws.
+    - Every array SB3's ``_get_samples`` builds is fresh (fancy indexing and arithmetic copy), so on
+      the CPU the tensor uses it in place (``torch.from_numpy``) instead of copying it again.
+    - With one env and no VecNormalize (the paper's runs), the rows are taken with ``np.take`` from
+      that env's column instead of indexing by (row, env) pairs: the same elements, a third of the
+      time. SB3's draw of env indices is still made, so numpy's random stream stays SB3's.
     """
 
     def to_torch(self, array: np.ndarray, copy: bool = True) -> th.Tensor:
         if self.device.type != "cpu":
             return super().to_torch(array, copy)
         return th.from_numpy(array)
+
+    def _get_samples(self, batch_inds: np.ndarray, env: VecNormalize | None = None) -> ReplayBufferSamples:
+        if env is not None or self.n_envs != 1 or self.optimize_memory_usage:
+            return super()._get_samples(batch_inds, env)
+        np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))  # SB3's env indices: all 0
+
+        def rows(array: np.ndarray[Any, Any]) -> np.ndarray[Any, Any]:
+            return np.take(array[:, 0], batch_inds, axis=0)
+
+        dones = rows(self.dones) * (1 - rows(self.timeouts))  # SB3's arithmetic, on the same elements
+        data = (
+            rows(self.observations),
+            rows(self.actions),
+            rows(self.next_observations),
+            dones.reshape(-1, 1),
+            rows(self.rewards).reshape(-1, 1),
+        )
+        return ReplayBufferSamples(*map(self.to_torch, data))

@@ -284,8 +284,8 @@ class PaperDQN(ReportsStepMetrics, DQN):
                     next_values = dense.target_values(next_obs).gather(1, next_actions).squeeze(1)
             actions = actions.long()
             targets = td_targets(rewards, dones, discounts, next_values)
-            loss, grad = loss_and_grad(self.loss, q_values, actions, targets)
-            accuracy = keras_accuracy(q_values, actions, targets)
+            loss, grad, target_vector = loss_and_grad(self.loss, q_values, actions, targets)
+            accuracy = keras_accuracy(q_values, actions, targets, target_vector)
             dense.backward(grad, inputs)
         return loss, accuracy
 

@@ -13,7 +13,9 @@ Loss = Literal["keras_mse", "mse", "huber"]
 LOSSES: tuple[str, ...] = get_args(Loss)
 
 
-def keras_accuracy(q_values: th.Tensor, actions: th.Tensor, targets: th.Tensor) -> th.Tensor:
+def keras_accuracy(
+    q_values: th.Tensor, actions: th.Tensor, targets: th.Tensor, target_vector: th.Tensor | None = None
+) -> th.Tensor:
     """Keras's categorical accuracy of ``model.fit(state, target_vector)`` (SPEC.md: accuracy).
 
     The target vector is the prediction with the taken action's entry replaced by the TD target;
@@ -22,9 +24,11 @@ def keras_accuracy(q_values: th.Tensor, actions: th.Tensor, targets: th.Tensor) 
     :param q_values: predictions Q(s, .), shape (batch, actions).
     :param actions: taken actions, shape (batch, 1), int64.
     :param targets: TD targets for the taken actions, shape (batch, 1).
+    :param target_vector: that target vector where the caller has it already (``loss_and_grad``'s).
     :return: the share of rows that agree, a 0-d tensor.
     """
-    target_vector = q_values.detach().scatter(1, actions, targets)
+    if target_vector is None:
+        target_vector = q_values.detach().scatter(1, actions, targets)
     return (target_vector.argmax(dim=1) == q_values.argmax(dim=1)).float().mean()
 
 
@@ -37,8 +41,9 @@ def td_targets(
 
 def loss_and_grad(
     loss_name: str, q_values: th.Tensor, actions: th.Tensor, targets: th.Tensor
-) -> tuple[th.Tensor, th.Tensor]:
-    """The loss (for logging) and its gradient with respect to Q(s, .), as autograd computes it.
+) -> tuple[th.Tensor, th.Tensor, th.Tensor | None]:
+    """The loss (for logging), its gradient with respect to Q(s, .), as autograd computes it, and
+    for ``keras_mse`` the target vector it was taken against (what :func:`keras_accuracy` compares).
 
     :param loss_name: ``keras_mse``, ``mse`` or ``huber`` (PaperDQN's losses).
     :param q_values: Q(s, .), shape (batch, actions).
@@ -48,7 +53,8 @@ def loss_and_grad(
     if loss_name == "keras_mse":
         target_vector = q_values.scatter(1, actions, targets)
         loss = F.mse_loss(q_values, target_vector)
-        return loss, th.ops.aten.mse_loss_backward(th.ones_like(loss), q_values, target_vector, 1)
+        grad = th.ops.aten.mse_loss_backward(th.ones_like(loss), q_values, target_vector, 1)
+        return loss, grad, target_vector
     chosen = q_values.gather(1, actions)
     if loss_name == "mse":
         loss = F.mse_loss(chosen, targets)
@@ -56,4 +62,4 @@ def loss_and_grad(
     else:
         loss = F.smooth_l1_loss(chosen, targets)
         chosen_grad = th.ops.aten.smooth_l1_loss_backward(th.ones_like(loss), chosen, targets, 1, 1.0)
-    return loss, th.zeros_like(q_values).scatter_add(1, actions, chosen_grad)  # GatherBackward0
+    return loss, th.zeros_like(q_values).scatter_add(1, actions, chosen_grad), None  # GatherBackward0

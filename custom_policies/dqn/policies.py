@@ -95,7 +95,7 @@ def dense_values(layers: list[nn.Linear], obs: th.Tensor, inputs: list[th.Tensor
             inputs.append(out)
         out = th.addmm(layer.bias, out, layer.weight.t())  # F.linear's own call for 2-D input
         if index < last:
-            out = th.relu(out)
+            out = th.relu_(out)  # in place: the product's output is still in cache, a new buffer is not
     return out
 
 
