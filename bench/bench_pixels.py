@@ -8,11 +8,9 @@
    tensors fused into one compiled pass, kept heap). Each variant runs in its own spawned process,
    since the allocator setting is process-wide. Also shown: fp32 with the fast path's layout,
    optimizer and heap, to separate what bf16 adds, and the fast path with RMSprop in eager chunks,
-   to separate what the fused pass adds, the same with the native pass instead (one C loop over the
-   large tensors, torch's RMSprop bit for bit: custom_policies.native), and the fast path with
-   autograd's backward through the dense head too (the plain variant's), to separate what the
-   written-out head adds (the products over s's rows only, the weight gradient written once in
-   place). Goal: fast / plain <= 0.15.
+   to separate what the fused pass adds, and the fast path with autograd's backward through the
+   dense head too (the plain variant's), to separate what the written-out head adds (the products
+   over s's rows only, the weight gradient written once in place). Goal: fast / plain <= 0.15.
 3. Env steps/s during training of cnn-dqn-stack (after learning_starts) and cnn-ppo.
 4. The fast renderer (env.renderer: fast, harness.fast_render) against render() + PixelObservation,
    both timed in this run on the same visited states: frames/s one state per call (the per-env
@@ -53,12 +51,12 @@ VARIANTS = {
     "fp32, fast layout/optimizer/heap": ["algo.precision=fp32"],
     "fast path (bf16)": ["algo.precision=bf16"],
     "fast path, RMSprop in eager chunks": ["algo.precision=bf16", "policy.optimizer_kwargs.fuse_large=false"],
-    "fast path, native RMSprop pass": ["algo.precision=bf16", "policy.optimizer_kwargs.fuse_large=false"],
     "fast path, autograd's dense head": ["algo.precision=bf16"],
 }
-# The variants' environment: torch's element-wise kernels (HARNESS_NATIVE=0) where the native pass
-# is not what the variant measures, so that each row means what it says.
-NATIVE = {"fast path, native RMSprop pass"}
+# Every variant updates with torch's element-wise kernels (HARNESS_NATIVE=0), as before the native
+# RMSprop pass: at --threads 2 ChunkedRMSprop leaves the large tensors to them anyway, and the
+# small ones are a rounding error of this step. (One run with a native variant, single-threaded
+# over the large tensors: docs/speed-2026-12-15/bench_pixels_cnn_native.txt, 1.212x the chunks.)
 AUTOGRAD = ("plain fp32", "fast path, autograd's dense head")  # autograd for the whole network
 
 
@@ -103,7 +101,7 @@ def _cnn_step_times(variant: str, steps: int, threads: int, out: mp.Queue) -> No
     from harness.config import load_experiment
     from harness.envs import make_vec_env
 
-    os.environ["HARNESS_NATIVE"] = "1" if variant in NATIVE else "0"  # before custom_policies runs it
+    os.environ["HARNESS_NATIVE"] = "0"  # before custom_policies first runs an update
     th.set_num_threads(threads)
     fast = variant != "plain fp32"
     if fast:
@@ -195,8 +193,6 @@ def cnn_section(steps: int, threads: int) -> None:
     print(f"  bf16 alone: {fast / times['fp32, fast layout/optimizer/heap']:.3f} of fp32 on the same path")
     chunked = times["fast path, RMSprop in eager chunks"]
     print(f"  the fused RMSprop pass alone: {fast / chunked:.3f} of the eager chunks on the same path")
-    native_pass = times["fast path, native RMSprop pass"]
-    print(f"  the native RMSprop pass (torch's bits): {native_pass / chunked:.3f} of the eager chunks")
     autograd = times["fast path, autograd's dense head"]
     print(f"  the written-out dense head alone: {fast / autograd:.3f} of autograd's on the same path")
 

@@ -137,7 +137,11 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
                     self._update(param, grad, square_avg, alpha, eps, lr, out=None)  # e.g. channels_last
                 elif self._fused.enabled and compile_available():
                     self._fused(param, grad, square_avg, alpha, eps, lr)
-                elif not self._native_update(param, grad, square_avg, alpha, eps, lr):
+                elif th.get_num_threads() > 1 or not self._native_update(
+                    param, grad, square_avg, alpha, eps, lr
+                ):
+                    # The native pass runs on one core; torch's chunks split over the threads and were
+                    # faster at two (docs/speed-2026-12-15/bench_pixels_cnn_native.txt).
                     out = param.new_empty(self.chunk_elements)  # reused by every chunk
                     for p, g, s in zip(
                         *(t.view(-1).split(self.chunk_elements) for t in (param, grad, square_avg)),

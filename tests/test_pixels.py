@@ -154,7 +154,17 @@ def test_precision_setting_resolves_per_device():
         resolve_precision("fp16", cpu)
 
 
-def test_chunked_rmsprop_is_torchs_rmsprop_bit_for_bit():
+@pytest.mark.parametrize("threads", [1, 2])  # one thread: the native pass over the large tensor
+def test_chunked_rmsprop_is_torchs_rmsprop_bit_for_bit(threads):
+    before = th.get_num_threads()
+    th.set_num_threads(threads)
+    try:
+        _check_chunked_rmsprop()
+    finally:
+        th.set_num_threads(before)
+
+
+def _check_chunked_rmsprop():
     th.manual_seed(0)
     shapes = [(100, 250), (7,), (16, 3, 3, 3)]
     ours = [th.nn.Parameter(th.randn(*s)) for s in shapes]
