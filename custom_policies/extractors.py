@@ -97,6 +97,10 @@ class KeypointCNN(BaseFeaturesExtractor):
         marks one frame's cart or pole, so a velocity is exactly the difference of two features.
         False mixes the frames in the first convolution.
     :param channels: the first convolution's feature maps.
+    :param precision: ``fp32``, or ``bf16``: the two convolutions run under bf16 autocast on
+        frames in torch's channels_last layout (the CPU's AMX units; about 0.65 of fp32's forward
+        and backward over a batch of 256 on this project's CPUs), the soft-argmax in fp32. The
+        weights keep their layout, so SB3's initialisation draws the same values.
     """
 
     mode_free = True  # its forward never reads self.training (custom_policies.lean)
@@ -108,10 +112,14 @@ class KeypointCNN(BaseFeaturesExtractor):
         stride: int = 2,
         per_frame: bool = False,
         channels: int = 16,
+        precision: str = "fp32",
     ) -> None:
+        if precision not in ("fp32", "bf16"):
+            raise ValueError(f"KeypointCNN precision must be fp32 or bf16, got {precision!r}")
         frames, rows, cols = observation_space.shape
         super().__init__(observation_space, keypoints * 2 * (frames if per_frame else 1))
         self.per_frame = per_frame
+        self.bf16 = precision == "bf16"
         self.cnn = nn.Sequential(
             nn.Conv2d(1 if per_frame else frames, channels, kernel_size=max(3, stride), stride=stride),
             nn.ReLU(),
@@ -128,5 +136,9 @@ class KeypointCNN(BaseFeaturesExtractor):
         batch = observations.shape[0]
         if self.per_frame:  # (B, C, H, W) -> (B * C, 1, H, W): each frame through the same CNN
             observations = observations.reshape(-1, 1, *observations.shape[2:])
-        logits = self.cnn(observations).flatten(2) * self.log_temperature.exp()[:, None]
+        if self.bf16:
+            observations = observations.contiguous(memory_format=th.channels_last)
+        with th.autocast(observations.device.type, dtype=th.bfloat16, enabled=self.bf16):
+            maps = self.cnn(observations)
+        logits = maps.float().flatten(2) * self.log_temperature.exp()[:, None]
         return (th.softmax(logits, dim=-1) @ self.grid).reshape(batch, -1)

@@ -270,3 +270,28 @@ def test_keypoint_cnn_per_frame_gives_each_frame_its_own_keypoints():
     assert before.shape == (3, 64)
     assert th.equal(before[:, :48], after[:, :48]) and not th.equal(before[:, 48:], after[:, 48:])
     assert before.abs().max() <= 1  # expected positions in [-1, 1]
+
+
+def test_keypoint_cnn_in_bf16_keeps_sb3s_initial_weights_and_the_features_close():
+    """precision bf16: SB3's orthogonal init draws the same weights (the layout is untouched), the
+    features stay within bf16's rounding of fp32's, and a bad value is refused by name."""
+    from gymnasium import spaces
+
+    from custom_policies.extractors import KeypointCNN
+
+    space = spaces.Box(0, 1, (4, 30, 75), np.float32)
+    models = {}
+    for precision in ("fp32", "bf16"):
+        models[precision] = build(
+            "pixel-ppo", "env.n_envs=2", f"policy.extractor_kwargs={{precision: {precision}}}"
+        )
+    fp32, bf16 = (models[p].policy.state_dict() for p in ("fp32", "bf16"))
+    assert fp32.keys() == bf16.keys() and all(th.equal(fp32[k], bf16[k]) for k in fp32)
+    frames = (th.rand(8, *space.shape, generator=th.Generator().manual_seed(0)) > 0.9).float()
+    trunks = {p: models[p].policy.features_extractor for p in models}
+    assert trunks["bf16"].bf16 and not trunks["fp32"].bf16
+    with th.no_grad():
+        exact, rounded = trunks["fp32"](frames), trunks["bf16"](frames)
+    assert rounded.dtype == th.float32 and 0 < float((exact - rounded).abs().max()) < 0.05
+    with pytest.raises(ValueError, match="precision must be fp32 or bf16"):
+        KeypointCNN(space, precision="fp16")
