@@ -285,11 +285,12 @@ def test_lean_replay_buffer_samples_sb3s_batches_without_sharing_its_arrays():
     for name in ("observations", "next_observations", "actions", "rewards", "dones", "timeouts"):
         setattr(sb3s, name, getattr(lean, name).copy())
     sb3s.pos, sb3s.full = lean.pos, lean.full
-    batches = []
+    batches, after = [], []
     for buffer in (lean, sb3s):
         np.random.seed(7)  # SB3 samples indices from numpy's global generator
         batches.append(buffer.sample(256))  # most of the 300 stored: masked and unmasked dones
-        batches[-1] = (*batches[-1], th.tensor(np.random.random()))  # and leaves it where SB3 does
+        after.append(np.random.random())  # and leaves it where SB3 does
+    assert after[0] == after[1]
     for ours, theirs in zip(*batches, strict=True):
         if ours is not None:
             assert ours.dtype == theirs.dtype and th.equal(ours, theirs)

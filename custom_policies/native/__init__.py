@@ -8,8 +8,8 @@ arithmetic in one pass.
 
 The library is built with the system's C compiler (``$CC``, else ``cc``) at its first use and kept
 in ``$HARNESS_NATIVE_CACHE`` (default ``~/.cache/cartpole-harness/native``) under a name that hashes
-the source, the flags, the compiler's version and the CPU's feature flags, so another machine or
-compiler builds its own. torch's CPU square root is not sqrtf: where torch is built with MKL it is
+the source, the flags, the compiler's file (path, size, modification time) and the CPU's feature
+flags, so another machine or compiler builds its own. torch's CPU square root is not sqrtf: where torch is built with MKL it is
 MKL's vector routine (``vmsSqrt``, within an ulp, not always correctly rounded), so the kernel calls
 that same routine from torch's library, the way torch calls it. Before its first use in a process
 the kernel's results are compared with torch's own kernels, bit for bit, on values that take every
@@ -58,11 +58,16 @@ def _cpu_flags() -> str:
 def _build() -> ctypes.CDLL:
     """The compiled library, built into the cache where it is not there yet (raises on failure)."""
     compiler = os.environ.get("CC") or "cc"
-    if shutil.which(compiler) is None:
+    found = shutil.which(compiler)
+    if found is None:
         raise OSError(f"no C compiler {compiler!r} on PATH (set CC)")
-    version = subprocess.run([compiler, "--version"], capture_output=True, text=True, check=True).stdout
+    # The compiler by its resolved file, not by running it: a process that finds the library built
+    # starts no subprocess (one that a Ctrl-C to the process group could interrupt).
+    binary = Path(found).resolve()
+    stat = binary.stat()
+    identity = f"{binary} {stat.st_size} {stat.st_mtime_ns}"
     key = hashlib.sha256(
-        "\n".join([SOURCE.read_text(), " ".join(FLAGS), version, platform.machine(), _cpu_flags()]).encode()
+        "\n".join([SOURCE.read_text(), " ".join(FLAGS), identity, platform.machine(), _cpu_flags()]).encode()
     ).hexdigest()[:16]
     target = cache_dir() / f"rmsprop-{key}.so"
     if not target.exists():
