@@ -10,8 +10,9 @@ The library is built with the system's C compiler (``$CC``, else ``cc``) at its 
 in ``$HARNESS_NATIVE_CACHE`` (default ``~/.cache/cartpole-harness/native``) under a name that hashes
 the source, the flags, the compiler's file (path, size, modification time) and the CPU's feature
 flags, so another machine or compiler builds its own. torch's CPU square root is not sqrtf: where
-torch is built with MKL it is MKL's vector routine (``vmsSqrt``, within an ulp, not always correctly rounded), so the kernel calls
-that same routine from torch's library, the way torch calls it. Before its first use in a process
+torch is built with MKL it is MKL's vector routine (``vmsSqrt``, within an ulp, not always
+correctly rounded), so the kernel calls that same routine from torch's library, the way torch
+calls it. Before its first use in a process
 the kernel's results are compared with torch's own kernels, bit for bit, on values that take every
 branch; it is used only where they agree. Where no compiler runs, the build fails or the check
 disagrees, :func:`rmsprop_update` returns False after one warning line, and the caller runs
