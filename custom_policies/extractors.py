@@ -98,8 +98,8 @@ class KeypointCNN(BaseFeaturesExtractor):
         False mixes the frames in the first convolution.
     :param channels: the first convolution's feature maps.
     :param precision: ``fp32``, or ``bf16``: the two convolutions run under bf16 autocast on
-        frames in torch's channels_last layout (the CPU's AMX units; about 0.65 of fp32's forward
-        and backward over a batch of 256 on this project's CPUs), the soft-argmax in fp32. The
+        frames in torch's channels_last layout (the CPU's AMX units), the soft-argmax in fp32. In
+        pixel-ppo's training it saved little wall time (docs/pixel-agent-2026-12-15/explore/). The
         weights keep their layout, so SB3's initialisation draws the same values.
     """
 
