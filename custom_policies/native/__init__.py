@@ -79,7 +79,8 @@ def _build() -> ctypes.CDLL:
             command = [compiler, *FLAGS, "-shared", "-fPIC", str(SOURCE), "-o", str(built), "-lm"]
             done = subprocess.run(command, capture_output=True, text=True, check=False)
             if done.returncode != 0:
-                raise OSError(f"{compiler} failed: {done.stderr.strip().splitlines()[-1:]}")
+                last = (done.stderr.strip().splitlines() or [f"exit status {done.returncode}"])[-1]
+                raise OSError(f"{compiler} failed: {last}")
             os.replace(built, target)
     library = ctypes.CDLL(str(target))
     library.rmsprop_update.restype = None
