@@ -100,11 +100,20 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
 
     @staticmethod
     def _native_update(
-        param: th.Tensor, grad: th.Tensor, square_avg: th.Tensor, alpha: float, eps: float, lr: float
+        param: th.Tensor,
+        grad: th.Tensor,
+        square_avg: th.Tensor,
+        alpha: float,
+        eps: float,
+        lr: float,
+        check: bool = True,
     ) -> bool:
-        """:meth:`_update` in one native pass (:mod:`custom_policies.native`, the same bits), or False."""
+        """:meth:`_update` in one native pass (:mod:`custom_policies.native`, the same bits), or False.
+
+        :param check: False for buffers that passed the native kernel's checks before and are the
+            same tensors (:meth:`_planned_update`)."""
         floor = zero_safe_root(square_avg.dtype, eps)
-        return native.rmsprop_update(param, grad, square_avg, alpha, eps, lr, floor)
+        return native.rmsprop_update(param, grad, square_avg, alpha, eps, lr, floor, check)
 
     @th.no_grad()
     def update(self) -> None:
@@ -186,10 +195,11 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
         if self._views.of(0, params, state) is not flat:  # a tensor was replaced
             return False
         group = groups[0]
-        alpha, eps, lr = group["alpha"], group["eps"], group["lr"]
-        # The buffers passed native.rmsprop_update's checks when the plan was made, and are the same.
-        floor = zero_safe_root(flat["param"].dtype, eps)
-        native.planned_rmsprop_update(flat["param"], flat["grad"], flat["square_avg"], alpha, eps, lr, floor)
+        # The buffers passed the native kernel's checks when the plan was made, and are the same.
+        if not self._native_update(
+            flat["param"], flat["grad"], flat["square_avg"], group["alpha"], group["eps"], group["lr"], False
+        ):
+            return False
         flat["step"].add_(1)
         return True
 

@@ -12,11 +12,10 @@ the source, the flags, the compiler's file (path, size, modification time) and t
 flags, so another machine or compiler builds its own. torch's CPU square root is not sqrtf: where
 torch is built with MKL it is MKL's vector routine (``vmsSqrt``, within an ulp, not always
 correctly rounded), so the kernel calls that same routine from torch's library, the way torch
-calls it. Before its first use in a process
-the kernel's results are compared with torch's own kernels, bit for bit, on values that take every
-branch; it is used only where they agree. Where no compiler runs, the build fails or the check
-disagrees, :func:`rmsprop_update` returns False after one warning line, and the caller runs
-torch's kernels: the same results, slower.
+calls it. Before its first use in a process the kernel's results are compared with torch's own
+kernels, bit for bit, on values that take every branch; it is used only where they agree. Where no
+compiler runs, the build fails or the check disagrees, :func:`rmsprop_update` returns False after
+one warning line, and the caller runs torch's kernels: the same results, slower.
 ``HARNESS_NATIVE=0`` turns the kernels off.
 """
 
@@ -194,7 +193,7 @@ def _library() -> tuple[ctypes.CDLL, tuple[int | None, int]] | None:
             if _agrees(library, root):
                 return library, root
         why = "its results differ from torch's kernels on this machine"
-    except (OSError, subprocess.SubprocessError) as error:
+    except OSError as error:  # no compiler, a failed build, a library that does not load
         why = str(error)
     warnings.warn(
         f"native RMSprop kernel not used ({why}): torch's kernels run instead, same results, slower",
@@ -217,34 +216,28 @@ def rmsprop_update(
     eps: float,
     lr: float,
     floor: float | None,
+    check: bool = True,
 ) -> bool:
     """:func:`torch_rmsprop` in one native pass, in place; False (nothing done) where the kernel is
     unavailable or the tensors are not contiguous float32 CPU tensors of one size.
 
     Runs in the calling thread, so torch's denormal flushing (``set_flush_denormal``) applies.
+
+    :param check: False skips the tensor checks, for tensors that passed them before and are the
+        same tensors (the caller checked their addresses): an optimizer's flat buffers, every step.
     """
     found = _library()
     tensors = (param, grad, square_avg)
-    if found is None or not all(
-        t.dtype == th.float32 and t.device.type == "cpu" and t.is_contiguous() and t.numel() == param.numel()
-        for t in tensors
+    if found is None or (
+        check
+        and not all(
+            t.dtype == th.float32
+            and t.device.type == "cpu"
+            and t.is_contiguous()
+            and t.numel() == param.numel()
+            for t in tensors
+        )
     ):
         return False
     _call(*found, param, grad, square_avg, alpha=alpha, eps=eps, lr=float(lr), floor=floor)
     return True
-
-
-def planned_rmsprop_update(
-    param: th.Tensor,
-    grad: th.Tensor,
-    square_avg: th.Tensor,
-    alpha: float,
-    eps: float,
-    lr: float,
-    floor: float | None,
-) -> None:
-    """:func:`rmsprop_update` without its checks, for tensors that passed them before and are the
-    same tensors (the caller checked their addresses): an optimizer's flat buffers, every step."""
-    found = _library()
-    assert found is not None, "planned only after rmsprop_update ran"
-    _call(*found, param, grad, square_avg, alpha=alpha, eps=eps, lr=float(lr), floor=floor)
