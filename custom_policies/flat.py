@@ -41,7 +41,9 @@ class FlatViews:
         gradient set to a new tensor), the values are copied into the buffers and each parameter's
         ``data`` and ``grad`` and each state entry become views of them; from then on the views
         are checked by address only. Gradients stay views as long as they are written in place:
-        ``zero_grad(set_to_none=False)`` and autograd's accumulation, or ``out=`` products.
+        ``zero_grad(set_to_none=False)`` and autograd's accumulation, or ``out=`` products. Where only
+        the gradients are new tensors (a ``zero_grad()`` that drops them), they are copied into the
+        gradient buffer instead (:meth:`_copy_fresh_gradients`).
 
         :param key: which group (the optimizer's param-group index).
         :param state: the optimizer's ``state`` (parameter -> dict of entries, already initialised).
@@ -51,6 +53,9 @@ class FlatViews:
         pointers = [t.data_ptr() for t in tensors]
         cached = self._cache.get(key)
         if cached is not None and cached[0] == pointers:
+            self._rebuilds[key] = 0
+            return cached[1]
+        if cached is not None and self._copy_fresh_gradients(cached, kinds, pointers):
             self._rebuilds[key] = 0
             return cached[1]
         if self._refused.get(key) == pointers or self._rebuilds.get(key, 0) >= self.max_rebuilds:
@@ -80,6 +85,31 @@ class FlatViews:
                     state[param][kind] = view
         self._cache[key] = ([t.data_ptr() for t in chain(*self._kinds(params, state).values())], flat)
         return flat
+
+    @staticmethod
+    def _copy_fresh_gradients(
+        cached: tuple[list[int], dict[str, th.Tensor]], kinds: dict[str, list[th.Tensor]], pointers: list[int]
+    ) -> bool:
+        """Where only the gradients are new tensors (parameters and state are still the views), copy
+        them into the flat gradient buffer, one ``cat`` call, and say True; the parameters keep
+        their new gradients as they are.
+
+        That is SB3's and sb3-contrib's loop: their ``zero_grad()`` sets every gradient to None, and
+        the next backward allocates fresh ones. A copy is exact, so the update's bits stay torch's;
+        rebuilding the views instead would copy every kind at every step.
+        """
+        count = len(kinds["param"])
+        old, flat = cached
+        if len(old) != len(pointers) or old[:count] != pointers[:count]:
+            return False
+        if old[2 * count :] != pointers[2 * count :]:
+            return False
+        grads = kinds["grad"]
+        buffer = flat["grad"]
+        if any(g.dtype != buffer.dtype or g.device != buffer.device for g in grads):
+            return False
+        th.cat([g.reshape(-1) for g in grads], out=buffer)
+        return True
 
     def _kinds(self, params: list[th.Tensor], state: Any) -> dict[str, list[th.Tensor]]:
         """Each kind's tensors, in the parameters' order (gradients are set: the caller checked)."""

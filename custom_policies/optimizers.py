@@ -333,8 +333,8 @@ class FlatAdam(FlatStep, th.optim.Adam):  # type: ignore[misc]  # step: see Flat
 
 
 def flat_counterpart(optimizer_class: type[th.optim.Optimizer]) -> type[th.optim.Optimizer]:
-    """:class:`FlatAdam` for torch's Adam, else the class itself: what the harness's own algorithms
-    (PaperDQN, PaperPPO, which keep gradients in place) build instead. SB3's and sb3-contrib's
-    algorithms keep torch's (their ``zero_grad`` drops the gradients, so flat views would be rebuilt
-    at every step)."""
+    """:class:`FlatAdam` for torch's Adam, else the class itself: what every algorithm the harness
+    builds runs. The harness's own (PaperDQN, PaperPPO) keep their gradients in place; SB3's and
+    sb3-contrib's drop them at each ``zero_grad()``, and FlatAdam copies the fresh ones into its
+    gradient buffer (one call) before its update: the same bits as torch's Adam either way."""
     return FlatAdam if optimizer_class is th.optim.Adam else optimizer_class

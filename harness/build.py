@@ -13,6 +13,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import VecEnv
 
+from custom_policies.optimizers import flat_counterpart
 from harness.config import Experiment
 from harness.errors import HarnessError
 from harness.methods import ACTIVATIONS, EXTRACTORS, OPTIMIZERS, POLICY_KEYWORDS, get_method
@@ -69,7 +70,7 @@ def policy_kwargs(config: Experiment) -> dict[str, Any]:
         if key == "activation":
             value = ACTIVATIONS[value]
         elif key == "optimizer":
-            value = OPTIMIZERS[value]
+            value = flat_counterpart(OPTIMIZERS[value])  # torch's Adam -> FlatAdam: the same bits
         elif key == "extractor":
             value = EXTRACTORS[value]
         elif key == "optimizer_kwargs":

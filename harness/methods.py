@@ -39,7 +39,7 @@ ACTIVATIONS: dict[str, type[nn.Module]] = {
     "leaky_relu": nn.LeakyReLU,
 }
 OPTIMIZERS: dict[str, type[th.optim.Optimizer]] = {
-    "adam": th.optim.Adam,  # the harness's own algorithms run it as FlatAdam (same bits)
+    "adam": th.optim.Adam,  # every algorithm runs it as FlatAdam (harness.build: the same bits)
     "rmsprop": ChunkedRMSprop,  # torch's RMSprop bit for bit, without 0.5 GB temporaries
     "sgd": th.optim.SGD,
     "adamw": th.optim.AdamW,

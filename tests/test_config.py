@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 import torch as th
 
+from custom_policies.optimizers import flat_counterpart
 from harness.build import algo_kwargs, build_model, policy_kwargs
 from harness.config import (
     Experiment,
@@ -47,8 +48,9 @@ def yaml_only(config: Experiment) -> Experiment:
 
 
 def optimizer_settings(optimizer: th.optim.Optimizer) -> tuple[type, list[dict[str, object]]]:
+    """The class (torch's Adam as the FlatAdam the harness runs it as: the same bits) and the groups."""
     groups = [{k: v for k, v in group.items() if k != "params"} for group in optimizer.param_groups]
-    return type(optimizer), groups
+    return flat_counterpart(type(optimizer)), groups
 
 
 @pytest.mark.parametrize("experiment", BUILDABLE)

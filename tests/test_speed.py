@@ -18,6 +18,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
 from custom_policies.dqn.buffers import LeanReplayBuffer
+from custom_policies.flat import FlatViews
 from custom_policies.lean import flushed_denormals, mode_matters
 from custom_policies.optimizers import ChunkedRMSprop, FlatAdam
 from custom_policies.ppo.policies import LeanActorCritic
@@ -344,6 +345,42 @@ def test_flat_adam_is_torchs_bit_for_bit_in_place_replaced_and_reloaded(amsgrad)
         assert th.equal(ours_param, torchs_param)
         for name, value in reference.state[torchs_param].items():
             assert th.equal(flat.state[ours_param][name], value), name
+
+
+@pytest.mark.parametrize(
+    "experiment, overrides, steps",
+    [
+        ("dqn-zoo", ("algo.learning_starts=100", "algo.train_freq=16", "algo.gradient_steps=8"), 600),
+        ("qrdqn-zoo", ("algo.learning_starts=100", "algo.train_freq=16", "algo.gradient_steps=8"), 600),
+        ("ppo-sb3", ("algo.n_steps=64", "algo.batch_size=32", "algo.n_epochs=3"), 256),
+        ("trpo-zoo", ("algo.n_steps=64", "algo.batch_size=64", "algo.n_critic_updates=3"), 256),
+    ],
+)
+def test_sb3_algorithms_learn_torchs_adam_bits_with_flat_adam(experiment, overrides, steps, monkeypatch):
+    """SB3's and sb3-contrib's algorithms drop their gradients at each zero_grad(); FlatAdam copies the
+    fresh ones into its buffer, and a short run ends with the same weights as with torch's Adam."""
+    copies: list[bool] = []
+    real_copy = FlatViews._copy_fresh_gradients
+
+    def counted(*args: object) -> bool:
+        copies.append(real_copy(*args))  # type: ignore[arg-type]
+        return copies[-1]
+
+    monkeypatch.setattr(FlatViews, "_copy_fresh_gradients", staticmethod(counted))
+    ours = build(experiment, *overrides)  # each model built, then trained: SB3 seeds the global RNGs
+    start = copy.deepcopy(ours.policy.state_dict())
+    ours.learn(steps)
+    assert len(copies) > 5 and all(copies)  # each step after the first copied the fresh gradients
+    stepped = [p for p in ours.policy.parameters() if p.grad is not None]
+    assert stepped and len({p.untyped_storage().data_ptr() for p in stepped}) == 1  # one flat buffer
+    monkeypatch.setattr("harness.build.flat_counterpart", lambda optimizer_class: optimizer_class)
+    torchs = build(experiment, *overrides)
+    torchs.learn(steps)
+    assert type(ours.policy.optimizer) is FlatAdam and type(torchs.policy.optimizer) is th.optim.Adam
+    mine, theirs = ours.policy.state_dict(), torchs.policy.state_dict()
+    assert mine.keys() == theirs.keys()
+    assert all(th.equal(mine[name], theirs[name]) for name in mine)
+    assert any(not th.equal(mine[name], start[name]) for name in mine)  # it did learn
 
 
 def test_flat_optimizers_fall_back_to_torch_copy_and_take_any_dtype():
