@@ -57,23 +57,32 @@ def _exit_with_parent(parent: int) -> None:
     os._exit(1)
 
 
+def _interrupt_once(signum: int, frame: Any) -> None:
+    """SIGINT's handler in a worker: KeyboardInterrupt at the first, and every later one ignored.
+
+    A terminal's Ctrl-C reaches a worker twice: from its process group, then from the parent's
+    forward. The first stops the task, which then records the stop (Optuna writes the trial FAIL, a
+    run folder its ``failed: interrupted`` status); a second KeyboardInterrupt landing in that write
+    would leave the trial RUNNING or the status half-set.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    raise KeyboardInterrupt
+
+
 def _worker(tasks: Any, events: Any, threads: int, parent: int) -> None:
     import torch
 
     torch.set_num_threads(threads)
     # The parent forwards Ctrl-C and SIGTERM as SIGINT: heard even where the parent started with SIGINT
     # ignored (a shell's background job), so an interrupted task is marked failed, not left running.
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGINT, _interrupt_once)
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
     while (task := tasks.get()) is not None:
         events.put(Event("start", task.key))
         try:
             task.function(*task.args)
             events.put(Event("done", task.key))
-        except KeyboardInterrupt:
-            # A terminal's Ctrl-C reaches this worker twice (its process group, then the parent's
-            # forward): the second must not land in the interpreter's exit handlers as a traceback.
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        except KeyboardInterrupt:  # later SIGINTs are ignored from here on (_interrupt_once)
             events.put(Event("interrupted", task.key))
             return
         except Exception as error:  # reported to the parent; a run folder's status holds it too

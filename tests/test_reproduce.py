@@ -7,6 +7,7 @@ import os
 import signal
 import subprocess
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -209,3 +210,27 @@ def test_progress_counts_finished_runs_whole_and_running_ones_by_their_budget_sh
     assert matrix(ReproduceSettings(seeds=1, only=("ppo", "dqn-initial"), quick=True))[1].budget == Budget(
         "episodes", 25
     )
+
+
+def test_a_workers_second_sigint_cannot_break_into_the_record_of_the_first():
+    """A worker's first SIGINT stops its task; the second (Ctrl-C reaches a worker from its process
+    group and again from the parent's forward) is ignored, so the task's record of the stop (Optuna's
+    FAIL, a run's failed status) is written whole."""
+    script = textwrap.dedent(
+        """
+        import os, signal, sys, time
+        from harness.pool import _interrupt_once
+        signal.signal(signal.SIGINT, _interrupt_once)
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)
+            print("not stopped")
+        except KeyboardInterrupt:
+            os.kill(os.getpid(), signal.SIGINT)  # the second one, while the stop is being recorded
+            time.sleep(0.2)
+            print("recorded")
+        """
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["recorded"] and "Traceback" not in done.stderr
