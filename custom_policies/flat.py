@@ -91,12 +91,13 @@ class FlatViews:
         cached: tuple[list[int], dict[str, th.Tensor]], kinds: dict[str, list[th.Tensor]], pointers: list[int]
     ) -> bool:
         """Where only the gradients are new tensors (parameters and state are still the views), copy
-        them into the flat gradient buffer, one ``cat`` call, and say True; the parameters keep
-        their new gradients as they are.
+        them into the flat gradient buffer, one ``cat`` call, make each parameter's gradient its
+        view again, and say True.
 
         That is SB3's and sb3-contrib's loop: their ``zero_grad()`` sets every gradient to None, and
         the next backward allocates fresh ones. A copy is exact, so the update's bits stay torch's;
-        rebuilding the views instead would copy every kind at every step.
+        rebuilding the views instead would copy every kind at every step. With the views restored,
+        a loop that then writes its gradients in place again is back on the address-only path.
         """
         count = len(kinds["param"])
         old, flat = cached
@@ -109,6 +110,10 @@ class FlatViews:
         if any(g.dtype != buffer.dtype or g.device != buffer.device for g in grads):
             return False
         th.cat([g.reshape(-1) for g in grads], out=buffer)
+        start = 0
+        for param in kinds["param"]:
+            param.grad = buffer[start : start + param.numel()].view_as(param)
+            start += param.numel()
         return True
 
     def _kinds(self, params: list[th.Tensor], state: Any) -> dict[str, list[th.Tensor]]:

@@ -119,10 +119,11 @@ def test_native_library_is_built_once_into_the_cache(tmp_path):
 
 
 @pytest.mark.skipif(not HAS_COMPILER, reason="no C compiler: the fallback test covers this machine")
-def test_flat_update_takes_the_planned_native_path_until_a_gradient_is_replaced():
+def test_flat_update_takes_the_planned_native_path_also_after_a_gradient_is_replaced():
     """The paper network's tensors: after the first update the next ones go straight to the native
-    pass; a gradient replaced by a new tensor (not written in place) sends one update the long way,
-    which rebuilds the flat buffer; torch's RMSprop bit for bit throughout."""
+    pass; a gradient replaced by a new tensor (not written in place) is copied into the flat buffer
+    and becomes its view again, so that update is planned too; torch's RMSprop bit for bit
+    throughout."""
     generator = th.Generator().manual_seed(0)
     shapes = [(512, 4), (512,), (256, 512), (256,), (64, 256), (64,), (2, 64), (2,)]
     starts = [th.randn(*s, generator=generator) for s in shapes]
@@ -143,7 +144,8 @@ def test_flat_update_takes_the_planned_native_path_until_a_gradient_is_replaced(
         if not planned[-1]:
             flat.step()
         reference.step()
-    assert planned == [None, *[True] * 5, False, *[True] * 5]
+    assert planned == [None, *[True] * 11]
+    assert len({p.grad.untyped_storage().data_ptr() for p in ours}) == 1  # views of one buffer again
     for ours_param, torchs_param in zip(ours, torchs, strict=True):
         assert th.equal(ours_param, torchs_param)
         assert th.equal(flat.state[ours_param]["square_avg"], reference.state[torchs_param]["square_avg"])
