@@ -52,10 +52,9 @@ class FlatViews:
         tensors = list(chain(*kinds.values()))
         pointers = [t.data_ptr() for t in tensors]
         cached = self._cache.get(key)
-        if cached is not None and cached[0] == pointers:
-            self._rebuilds[key] = 0
-            return cached[1]
-        if cached is not None and self._copy_fresh_gradients(cached, kinds, pointers):
+        if cached is not None and (
+            cached[0] == pointers or self._copy_fresh_gradients(cached, kinds, pointers)
+        ):
             self._rebuilds[key] = 0
             return cached[1]
         if self._refused.get(key) == pointers or self._rebuilds.get(key, 0) >= self.max_rebuilds:
@@ -105,11 +104,10 @@ class FlatViews:
             return False
         if old[2 * count :] != pointers[2 * count :]:
             return False
-        grads = kinds["grad"]
+        # torch gives a gradient its parameter's dtype and device, and the parameters are views of
+        # the buffers: the fresh gradients match the gradient buffer.
         buffer = flat["grad"]
-        if any(g.dtype != buffer.dtype or g.device != buffer.device for g in grads):
-            return False
-        th.cat([g.reshape(-1) for g in grads], out=buffer)
+        th.cat([g.reshape(-1) for g in kinds["grad"]], out=buffer)
         start = 0
         for param in kinds["param"]:
             param.grad = buffer[start : start + param.numel()].view_as(param)
