@@ -26,7 +26,7 @@ from optuna.trial import TrialState
 from tqdm.auto import tqdm
 
 from harness.config import load_raw, validate
-from harness.errors import ArgumentParser, HarnessError, exit_status, run_cli, stop_on_sigterm
+from harness.errors import ArgumentParser, HarnessError, HeldStops, exit_status, run_cli, stop_on_sigterm
 from harness.pool import Event, Task, can_fork, run_tasks, threads_per_worker
 from harness.pruning import PeerMedianPruner
 from harness.rundir import RUNS_DIR
@@ -109,16 +109,19 @@ def trial_costs(study: optuna.Study) -> dict[str, float]:
     return costs
 
 
-def _objective(study_def: StudyDef, trials_dir: Path, seeds: list[int]) -> Callable[[optuna.Trial], float]:
+def _objective(
+    study_def: StudyDef, trials_dir: Path, seeds: list[int], held: HeldStops
+) -> Callable[[optuna.Trial], float]:
     def objective(trial: optuna.Trial) -> float:
-        trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
-        if node := os.environ.get("HARNESS_RAY_NODE"):
-            trial.set_user_attr("node", node)
-        try:
-            return run_trial(study_def, trial, trials_dir, seeds)
-        except CAUGHT as error:
-            trial.set_user_attr("reason", f"{type(error).__name__}: {error}"[:500])
-            raise
+        with held.released():  # a stop from here on is inside Optuna's try: the trial is written FAIL
+            trial.set_user_attr("worker", f"{socket.gethostname()}:{os.getpid()}")
+            if node := os.environ.get("HARNESS_RAY_NODE"):
+                trial.set_user_attr("node", node)
+            try:
+                return run_trial(study_def, trial, trials_dir, seeds)
+            except CAUGHT as error:
+                trial.set_user_attr("reason", f"{type(error).__name__}: {error}"[:500])
+                raise
 
     return objective
 
@@ -173,14 +176,15 @@ def worker(settings: TuneSettings, index: int) -> None:
     if remaining <= 0:
         return
     seeds = trial_seeds(settings.seeds_per_trial or study_def.seeds)
-    study.optimize(
-        _objective(study_def, settings.study_dir / "trials", seeds),
-        n_trials=remaining if settings.jobs == 1 else None,
-        timeout=settings.timeout,
-        callbacks=[optuna.study.MaxTrialsCallback(settings.trials, states=FINISHED)],
-        catch=CAUGHT,
-        show_progress_bar=settings.jobs == 1 and settings.progress,
-    )
+    with HeldStops() as held:  # no stop between a trial's creation and its objective, nor in its tell
+        study.optimize(
+            _objective(study_def, settings.study_dir / "trials", seeds, held),
+            n_trials=remaining if settings.jobs == 1 else None,
+            timeout=settings.timeout,
+            callbacks=[optuna.study.MaxTrialsCallback(settings.trials, states=FINISHED)],
+            catch=CAUGHT,
+            show_progress_bar=settings.jobs == 1 and settings.progress,
+        )
 
 
 def _workers(settings: TuneSettings, study: optuna.Study) -> list[str]:

@@ -437,6 +437,71 @@ def wait_for_finished_trials(process: subprocess.Popen, cwd: Path, count: int) -
         time.sleep(0.2)
 
 
+_STOP_IN_A_WINDOW = """
+import os, signal, sys
+import optuna
+from optuna.storages import JournalStorage
+from optuna.storages.journal import JournalFileBackend
+from optuna.storages.journal._storage import JournalOperation
+from harness.errors import HeldStops
+
+window, held = sys.argv[1], sys.argv[2] == "held"
+
+def stop():
+    os.kill(os.getpid(), signal.SIGINT)
+    sum(range(10**5))  # Python's handler runs here, at a bytecode boundary
+
+class StopIn(JournalFileBackend):
+    # SIGINT just after ask wrote the trial RUNNING, or just before tell writes its final state
+    def append_logs(self, logs):
+        ops = [log["op_code"] for log in logs]
+        if window == "tell" and JournalOperation.SET_TRIAL_STATE_VALUES in ops:
+            stop()
+        super().append_logs(logs)
+        if window == "ask" and JournalOperation.CREATE_TRIAL in ops:
+            stop()
+
+def objective(trial):
+    return trial.suggest_float("x", 0.0, 1.0)
+
+study = optuna.create_study(storage=JournalStorage(StopIn(sys.argv[3])))
+try:
+    if held:
+        with HeldStops() as stops:
+            def released(trial):
+                with stops.released():
+                    return objective(trial)
+            study.optimize(released, n_trials=1)
+    else:
+        study.optimize(objective, n_trials=1)
+except BaseException as error:  # in tell, unheld, Optuna's finally meets an unset variable
+    print(type(error).__name__)
+print(" ".join(t.state.name for t in study.get_trials()))
+"""
+
+
+@pytest.mark.parametrize("window", ["ask", "tell"])
+def test_a_stop_in_optunas_ask_or_tell_leaves_no_trial_running_when_held(tmp_path, window):
+    """Optuna creates a trial RUNNING in ``ask`` and writes its state in ``tell``, both outside the try
+    around the objective. A Ctrl-C there leaves the trial RUNNING for good (the unheld control shows
+    it); under ``HeldStops`` the stop waits for the objective (``ask``: that trial is written FAIL) or
+    for the end of the loop (``tell``: the trial's own state stands), and is raised all the same."""
+
+    def run(held: str) -> list[str]:
+        done = subprocess.run(
+            [sys.executable, "-c", _STOP_IN_A_WINDOW, window, held, str(tmp_path / f"{held}.log")],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert done.returncode == 0, done.stderr
+        return done.stdout.split()
+
+    # the race, made certain: in tell Optuna's own finally then fails on a variable never set
+    assert run("unheld") == ["KeyboardInterrupt" if window == "ask" else "UnboundLocalError", "RUNNING"]
+    assert run("held") == ["KeyboardInterrupt", "FAIL" if window == "ask" else "COMPLETE"]
+
+
 def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a shell's background job (nohup ... &) starts
 
