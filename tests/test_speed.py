@@ -77,6 +77,8 @@ def test_mode_switch_is_skipped_only_when_nothing_changes():
         ("ddqn-initial", ("algo.loss=mse",)),
         ("ddqn-initial", ("algo.loss=huber", "algo.target_mode=double")),
         ("dqn-initial", ("method=dqn-target", "algo.target_update_interval=500")),  # SB3's max over Q'
+        # SB3's DQN loss with a clip that binds (dqn-zoo clips at 10): Huber, a target network
+        ("dqn-initial", ("method=dqn-target", "algo.loss=huber", "algo.max_grad_norm=0.05")),
         # SB3's target rule: max over a target network
     ],
 )
@@ -100,6 +102,7 @@ def test_written_out_backward_is_autogradss_bit_for_bit(experiment, overrides):
         ("cnn-dqn", ("env.downsample=8",)),  # the paper's CNN on 30x75 frames, online target, bf16 convs
         ("cnn-dqn", ("env.downsample=8", "algo.precision=fp32", "algo.channels_last=false")),
         ("cnn-dqn-stack", ("algo.max_grad_norm=null",)),  # NatureCNN, double, a target network, Huber
+        ("cnn-dqn-stack", ()),  # the same with its gradient-norm clip at 10
     ],
 )
 def test_written_out_head_after_a_cnn_is_autograds_bit_for_bit(experiment, overrides):

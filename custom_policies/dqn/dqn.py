@@ -328,12 +328,11 @@ class PaperDQN(ReportsStepMetrics, DQN):
 
     def _dense_gradient(self) -> DenseGradient | None:
         """The written-out backward pass where it applies (a dense ReLU network or head after a
-        features extractor, eager, no clipping)."""
+        features extractor, eager; a gradient-norm clip then runs on its gradients as on autograd's)."""
         if self._dense is False:
             self._dense = None
             head = self._convolutional
-            eager = not self.compile and self.max_grad_norm is None
-            layers = dense_layers(self.q_net, head) if eager else None
+            layers = dense_layers(self.q_net, head) if not self.compile else None
             target = dense_layers(self.q_net_target, head) if layers is not None else None
             if layers is not None and target is not None:
                 trunks = (self.q_net, self.q_net_target) if head else None
@@ -358,8 +357,8 @@ class PaperDQN(ReportsStepMetrics, DQN):
                 # Gradients stay allocated (zeroed in place): no fresh gradient buffers at each step.
                 self.policy.optimizer.zero_grad(set_to_none=False)
                 loss.backward()
-                if self.max_grad_norm is not None:
-                    th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            if self.max_grad_norm is not None:
+                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
             optimizer_step()
             losses.append(loss.item())
             accuracies.append(accuracy.item())
