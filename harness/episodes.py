@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import torch as th
 from gymnasium.wrappers import RecordVideo
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
+from custom_policies.greedy import greedy_actions
 from harness.config import Experiment
 from harness.envs import frame_stack, make_env
 
@@ -31,17 +34,27 @@ def held_out_seeds(episodes: int, base: int = TEST_SEED_BASE) -> list[int]:
     return [base + i for i in range(episodes)]
 
 
-def _episode_env(config: Experiment, video_dir: Path | None) -> VecEnv:
-    def make() -> gym.Env[Any, Any]:
-        if video_dir is None:
-            return make_env(config)
-        env = make_env(config, render_mode="rgb_array")
-        # Only the first episode is filmed (SB3's auto-reset counts as an episode start too).
-        return RecordVideo(
-            env, str(video_dir), episode_trigger=lambda episode: episode == 0, name_prefix="test"
-        )
+def _episode_env(config: Experiment, video_dir: Path | None) -> gym.Env[Any, Any]:
+    if video_dir is None:
+        return make_env(config)
+    env = make_env(config, render_mode="rgb_array")
+    return RecordVideo(env, str(video_dir), episode_trigger=lambda episode: episode == 0, name_prefix="test")
 
-    return frame_stack(DummyVecEnv([make]), config)
+
+def greedy_predictor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarray]:
+    """Observations (batch, ...) -> greedy actions (batch,): ``model.predict(obs, deterministic=True)``,
+    bit for bit; on :func:`~custom_policies.greedy.greedy_actions`'s short path where the policy has
+    one (SB3's DQN, QR-DQN, PPO and TRPO MLPs: a few times faster a call)."""
+    lean = greedy_actions(model.policy)
+    if lean is None:
+        return lambda obs: model.predict(obs, deterministic=True)[0]
+    device = model.policy.device
+
+    def predict(obs: np.ndarray) -> np.ndarray:
+        with th.inference_mode():
+            return lean(th.as_tensor(obs, device=device)).cpu().numpy()
+
+    return predict
 
 
 def run_episodes(
@@ -56,14 +69,15 @@ def run_episodes(
     (with the default batch of 1, one episode at a time, nothing differs). The video, if asked for,
     films the first seed's episode.
     """
+    predict = greedy_predictor(model)
     pending = list(enumerate(seeds))[::-1]
     active: list[_Episode] = []
     scores: dict[int, int] = {}
     while pending or active:
         while pending and len(active) < config.test_batch:
             index, seed = pending.pop()
-            active.append(_Episode(index, _episode_env(config, video_dir if index == 0 else None), seed))
-        actions, _ = model.predict(np.concatenate([episode.obs for episode in active]), deterministic=True)
+            active.append(_Episode(index, config, seed, video_dir if index == 0 else None))
+        actions = predict(np.concatenate([episode.obs for episode in active]))
         for episode, action in zip(active, actions, strict=True):
             if episode.step(action):
                 scores[episode.index] = episode.steps
@@ -72,20 +86,36 @@ def run_episodes(
 
 
 class _Episode:
-    """One greedy episode in its own one-env VecEnv, reset with its seed."""
+    """One greedy episode, reset with its seed: in SB3's one-env DummyVecEnv (with its frame stack)
+    where the experiment stacks frames, else on the environment itself, as that VecEnv steps it (the
+    observation in the space's dtype with a batch axis, the same action, done = terminated or
+    truncated) without its per-step copies."""
 
-    def __init__(self, index: int, env: VecEnv, seed: int) -> None:
-        self.index, self.env, self.steps = index, env, 0
-        env.seed(seed)
-        obs = env.reset()
-        assert isinstance(obs, np.ndarray)  # CartPole's spaces are Boxes, never dicts or tuples
+    def __init__(self, index: int, config: Experiment, seed: int, video_dir: Path | None) -> None:
+        self.index, self.steps = index, 0
+        env = _episode_env(config, video_dir)
+        self.dtype = env.observation_space.dtype
+        self.env: gym.Env[Any, Any] | VecEnv
+        if config.env.frame_stack > 1:
+            self.env = frame_stack(DummyVecEnv([lambda: env]), config)
+            self.env.seed(seed)
+            obs = self.env.reset()
+            assert isinstance(obs, np.ndarray)  # CartPole's spaces are Boxes, never dicts or tuples
+        else:
+            self.env = env
+            obs = np.asarray(env.reset(seed=seed)[0], dtype=self.dtype)[None]
         self.obs = obs
 
     def step(self, action: np.ndarray) -> bool:
         """Play ``action``; True (and the env closed) when the episode ended."""
-        obs, _, dones, _ = self.env.step(np.asarray(action)[None])
         self.steps += 1
-        if bool(dones[0]):
+        if isinstance(self.env, VecEnv):
+            obs, _, dones, _ = self.env.step(np.asarray(action)[None])
+            done = bool(dones[0])
+        else:
+            raw, _, terminated, truncated, _ = self.env.step(action)
+            obs, done = np.asarray(raw, dtype=self.dtype)[None], terminated or truncated
+        if done:
             self.env.close()
             return True
         assert isinstance(obs, np.ndarray)

@@ -546,3 +546,73 @@ def test_ppo_actors_written_out_gradients_are_autogradss_bit_for_bit(overrides, 
     if old == "drifted":
         ratio = th.exp(lean.actor_pass(obs, actions).log_prob - old_log_prob)
         assert ((ratio < 0.8) | (ratio > 1.2)).any() and ((ratio > 0.8) & (ratio < 1.2)).any()
+
+
+EARLY = ("algo.learning_starts=100", "algo.train_freq=4", "algo.gradient_steps=1")  # the zoo's DQNs learn
+
+
+@pytest.mark.parametrize(
+    ("experiment", "overrides", "lean"),
+    [
+        ("dqn-zoo", EARLY, True),  # SB3's DQN
+        ("qrdqn-zoo", EARLY, True),  # sb3-contrib's QR-DQN, 10 quantiles
+        ("ppo-sb3", (), True),  # SB3's PPO
+        ("trpo-zoo", (), True),  # sb3-contrib's TRPO
+        ("ppo", (), True),  # the harness's PaperPPO: SB3's _predict on its policy
+        ("ddqn-initial", (), True),  # the harness's PaperQPolicy
+        ("dueling-initial", (), False),  # a dueling head: predict's own path
+    ],
+)
+def test_greedy_short_path_gives_predicts_actions_bit_for_bit(experiment, overrides, lean):
+    """custom_policies.greedy: the test's and evaluations' actions equal ``model.predict``'s (SB3's
+    own path) on random observations, alone and batched, after some learning; the short path is
+    taken exactly for plain MLP policies."""
+    from custom_policies.greedy import greedy_actions
+    from harness.episodes import greedy_predictor
+
+    model = build(experiment, "policy.net_arch=[32, 32]", *overrides)
+    model.learn(600)
+    th.manual_seed(0)
+    with th.no_grad():  # weights far from the start, whatever 600 steps learned: both actions chosen
+        for param in model.policy.parameters():
+            param.add_(th.randn_like(param))
+    assert (greedy_actions(model.policy) is not None) == lean
+    predict = greedy_predictor(model)
+    rng = np.random.default_rng(0)
+    for rows in (1, 7, 256):
+        observations = (rng.normal(size=(rows, 4)) * [1.0, 2.0, 0.1, 2.0]).astype(np.float32)
+        ours = predict(observations)
+        sb3s, _ = BasePolicy.predict(model.policy, observations, deterministic=True)
+        assert ours.shape == sb3s.shape == (rows,) and ours.dtype == sb3s.dtype
+        assert np.array_equal(ours, sb3s)
+    assert len(set(predict(observations).tolist())) == 2  # a real choice between the actions
+
+
+def test_greedy_episodes_on_the_bare_env_score_as_sb3s_vecenv_and_predict():
+    """run_episodes steps a state env itself, with the short predict: the same scores, seed by seed,
+    as SB3's one-env DummyVecEnv with ``model.predict`` (the loop it replaced), one at a time and
+    batched."""
+    import dataclasses
+
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from harness.envs import make_env
+    from harness.episodes import held_out_seeds, run_episodes
+
+    model = build("ppo-sb3", "policy.net_arch=[32, 32]")
+    model.learn(1500)
+    config = load_experiment("ppo-sb3")
+    seeds = held_out_seeds(12)
+    reference = []
+    for seed in seeds:
+        env = DummyVecEnv([lambda: make_env(config)])
+        env.seed(seed)
+        obs, steps, done = env.reset(), 0, False
+        while not done:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, dones, _ = env.step(action)
+            steps, done = steps + 1, bool(dones[0])
+        reference.append(steps)
+    assert len(set(reference)) > 3  # episodes of many lengths
+    assert run_episodes(model, config, seeds) == reference
+    assert run_episodes(model, dataclasses.replace(config, test_batch=5), seeds) == reference

@@ -62,18 +62,24 @@ class DuelingQNetwork(PaperQNetwork):
 
 
 def dense_layers(q_net: nn.Module, head: bool = False) -> list[nn.Linear] | None:
-    """The Linear layers of a plain dense ReLU Q-network (Linear, ReLU, ..., Linear), or None.
+    """The Linear layers of a plain dense ReLU Q-network (Linear, ReLU, ..., Linear), or None: a
+    :class:`PaperQNetwork` or SB3's own QNetwork.
 
     :param head: accept any features extractor before them (a CNN: the caller then runs it), and
         give the layers of the head alone; by default the network must be those layers alone
         (SB3's FlattenExtractor, no autocast).
     """
-    if type(q_net) is not PaperQNetwork or isinstance(q_net, DuelingQNetwork):
+    if type(q_net) not in (PaperQNetwork, QNetwork):  # not a dueling head, nor any other subclass
         return None
-    alone = isinstance(q_net.features_extractor, FlattenExtractor) and q_net.features_dtype is None
-    if not (head or alone):
-        return None
-    modules = list(q_net.q_net)
+    features_dtype = getattr(q_net, "features_dtype", None)  # SB3's own QNetwork has none
+    alone = isinstance(q_net.features_extractor, FlattenExtractor) and features_dtype is None
+    return relu_layers(q_net.get_submodule("q_net")) if head or alone else None
+
+
+def relu_layers(sequential: nn.Module) -> list[nn.Linear] | None:
+    """The Linear layers of ``sequential`` if it is Linear, ReLU, ..., Linear (SB3's ``create_mlp``
+    with ReLU and an output layer), each with a bias; else None."""
+    modules = list(sequential.children())
     linears = modules[0::2]
     if not linears or not all(type(m) is nn.Linear and m.bias is not None for m in linears):
         return None

@@ -236,6 +236,12 @@ class LeanActorCritic:
         logits = raw - raw.logsumexp(dim=-1, keepdim=True)
         return logits.gather(-1, actions.long().unsqueeze(-1)).squeeze(-1)
 
+    def greedy(self, obs: th.Tensor) -> th.Tensor:
+        """``_predict(obs, deterministic=True)``: the most probable action of each row, the actor alone."""
+        raw = self._linear(self.action_net, self._run(self.actor, obs.float().flatten(1)))
+        logits = raw - raw.logsumexp(dim=-1, keepdim=True)  # Categorical(logits=raw)
+        return th.argmax(F.softmax(logits, dim=-1), dim=1).reshape((-1, *self.action_shape))
+
     def __call__(self, obs: th.Tensor, deterministic: bool) -> tuple[th.Tensor, th.Tensor, th.Tensor]:
         features = obs.float().flatten(1)
         values = self._linear(self.value_net, self._run(self.critic, features))

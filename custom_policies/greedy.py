@@ -1,0 +1,75 @@
+"""Greedy actions for the test and the periodic evaluations, without SB3's per-call work.
+
+A greedy test episode of CartPole is up to 500 ``predict`` calls on one observation. For SB3's own
+policies each call switches the policy to eval mode (a walk over every submodule), copies and
+checks the observation, runs some ten module calls and, for an actor-critic, builds a distribution
+object: about 0.2 ms, several times the network's arithmetic. A test of 100 episodes at 500 is
+50,000 such calls, about 15 s of one core.
+
+:func:`greedy_actions` gives, for the policies it knows, the same arithmetic as their ``_predict``
+with ``deterministic=True`` (the same torch calls in the same order, so the same actions bit for
+bit, tested) without that work:
+
+- SB3's ``DQNPolicy`` (and the harness's ``PaperQPolicy``) over a plain dense ReLU Q-network:
+  argmax of Q;
+- sb3-contrib's ``QRDQNPolicy`` over a plain ReLU ``QuantileNetwork``: argmax of the quantiles' mean;
+- SB3's ``ActorCriticPolicy`` (PPO, TRPO) with an MLP over a flat observation and discrete actions:
+  argmax of ``Categorical(logits=...)``'s probabilities
+  (:meth:`~custom_policies.ppo.policies.LeanActorCritic.greedy`).
+
+Anything else (another policy class or subclass that changes its prediction, a CNN, a dueling
+head) gets None, and its caller uses ``model.predict``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import torch as th
+from sb3_contrib.qrdqn.policies import QRDQNPolicy, QuantileNetwork
+from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
+from stable_baselines3.common.torch_layers import FlattenExtractor
+from stable_baselines3.dqn.policies import DQNPolicy
+
+from custom_policies.dqn.policies import dense_layers, dense_values, relu_layers
+from custom_policies.ppo.policies import LeanActorCritic
+
+GreedyActions = Callable[[th.Tensor], th.Tensor]
+"""A batch of observations (a tensor on the policy's device) -> its greedy actions, shape (batch,)."""
+
+
+def _keeps(policy: BasePolicy, base: type[BasePolicy], *methods: str) -> bool:
+    """Whether ``policy``'s class keeps ``base``'s own ``methods`` (a subclass may change them)."""
+    return all(getattr(type(policy), name) is getattr(base, name) for name in methods)
+
+
+def greedy_actions(policy: BasePolicy) -> GreedyActions | None:
+    """``policy._predict(obs, deterministic=True)``'s arithmetic without module dispatch, or None
+    where ``policy`` is not one of the module docstring's (its caller then uses ``predict``)."""
+    if isinstance(policy, DQNPolicy) and _keeps(policy, DQNPolicy, "_predict", "forward"):
+        q_layers = dense_layers(policy.q_net)  # SB3's QNetwork or the harness's, plain dense ReLU
+        if q_layers is not None:
+
+            def q_argmax(obs: th.Tensor) -> th.Tensor:  # QNetwork._predict
+                return dense_values(q_layers, obs).argmax(dim=1).reshape(-1)
+
+            return q_argmax
+    qr = isinstance(policy, QRDQNPolicy) and _keeps(policy, QRDQNPolicy, "_predict", "forward")
+    if qr and type(policy.quantile_net) is QuantileNetwork:
+        network = policy.quantile_net
+        flat = type(network.features_extractor) is FlattenExtractor
+        layers = relu_layers(network.quantile_net) if flat else None
+        if layers is not None:
+            shape = (-1, network.n_quantiles, int(network.action_space.n))
+
+            def mean_quantile_argmax(obs: th.Tensor) -> th.Tensor:  # QuantileNetwork._predict
+                return dense_values(layers, obs).view(shape).mean(dim=1).argmax(dim=1).reshape(-1)
+
+            return mean_quantile_argmax
+    if isinstance(policy, ActorCriticPolicy) and _keeps(
+        policy, ActorCriticPolicy, "_predict", "get_distribution", "extract_features"
+    ):
+        lean = LeanActorCritic.of(policy)
+        if lean is not None:
+            return lean.greedy
+    return None
