@@ -85,6 +85,7 @@ bench: install
 	$(PY) bench/bench_dqn.py
 	$(PY) bench/bench_step_parts.py
 	$(PY) bench/bench_flat_adam.py
+	$(PY) bench/bench_test.py
 	$(PY) bench/bench_speedup.py
 	$(PY) bench/bench_ppo.py
 	$(PY) bench/bench_tune.py
