@@ -24,6 +24,7 @@ head) gets None, and its caller uses ``model.predict``.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 
 import torch as th
 from sb3_contrib.qrdqn.policies import QRDQNPolicy, QuantileNetwork
@@ -31,7 +32,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.dqn.policies import DQNPolicy
 
-from custom_policies.dqn.policies import dense_layers, dense_values, relu_layers
+from custom_policies.dqn.policies import dense_greedy_actions, dense_layers, dense_values, relu_layers
 from custom_policies.ppo.policies import LeanActorCritic
 
 GreedyActions = Callable[[th.Tensor], th.Tensor]
@@ -49,11 +50,7 @@ def greedy_actions(policy: BasePolicy) -> GreedyActions | None:
     if isinstance(policy, DQNPolicy) and _keeps(policy, DQNPolicy, "_predict", "forward"):
         q_layers = dense_layers(policy.q_net)  # SB3's QNetwork or the harness's, plain dense ReLU
         if q_layers is not None:
-
-            def q_argmax(obs: th.Tensor) -> th.Tensor:  # QNetwork._predict
-                return dense_values(q_layers, obs).argmax(dim=1).reshape(-1)
-
-            return q_argmax
+            return partial(dense_greedy_actions, q_layers)
     qr = isinstance(policy, QRDQNPolicy) and _keeps(policy, QRDQNPolicy, "_predict", "forward")
     if qr and type(policy.quantile_net) is QuantileNetwork:
         network = policy.quantile_net

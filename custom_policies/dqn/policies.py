@@ -105,6 +105,12 @@ def dense_values(layers: list[nn.Linear], obs: th.Tensor, inputs: list[th.Tensor
     return out
 
 
+def dense_greedy_actions(layers: list[nn.Linear], obs: th.Tensor) -> th.Tensor:
+    """``QNetwork._predict``'s greedy actions, shape (batch,), for the network ``layers`` form
+    (:func:`dense_values`, without module dispatch)."""
+    return dense_values(layers, obs).argmax(dim=1).reshape(-1)
+
+
 class PaperQPolicy(SkipsRedundantModeSwitch, DQNPolicy):
     """SB3's DQN policy with a dueling head, a named weight init, and the extractor's autocast dtype.
 
@@ -156,7 +162,7 @@ class PaperQPolicy(SkipsRedundantModeSwitch, DQNPolicy):
                 actions = self._predict(th.as_tensor(observation, device=self.device), deterministic)
             else:  # QNetwork._predict's arithmetic, without module dispatch or the device lookup
                 obs = th.as_tensor(observation, device=layers[0].weight.device)
-                actions = dense_values(layers, obs).argmax(dim=1).reshape(-1)
+                actions = dense_greedy_actions(layers, obs)
         return actions.cpu().numpy(), state
 
     def make_q_net(self) -> QNetwork:
