@@ -17,9 +17,10 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
-from typing import Any
+from typing import Any, Self
 
 import torch as th
+from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.distributions import CategoricalDistribution
 from stable_baselines3.common.policies import BaseModel
 from stable_baselines3.common.torch_layers import FlattenExtractor, MlpExtractor, NatureCNN
@@ -125,3 +126,25 @@ def flushed_denormals(enabled: bool = True) -> Iterator[None]:
         _flushing -= flushed
         if flushed and not _flushing:
             th.set_flush_denormal(False)
+
+
+class FlushesDenormals(BaseAlgorithm):
+    """Mixin for an SB3 algorithm class: its ``learn`` runs inside :func:`flushed_denormals`.
+
+    Put it first among the bases (``class X(FlushesDenormals, DQN)``). It adds one keyword argument
+    and changes nothing else the algorithm does.
+
+    :param flush_denormal: train with denormal floats flushed to zero while ``learn`` runs (with one
+        torch thread; see :func:`flushed_denormals`). Adam's and RMSprop's moments of weights whose
+        gradient stays zero (dead ReLU units) decay into denormals, and every update over them then
+        takes x86's slow path. False keeps torch's default arithmetic.
+    """
+
+    def __init__(self, *args: Any, flush_denormal: bool = True, **kwargs: Any) -> None:
+        self.flush_denormal = flush_denormal
+        super().__init__(*args, **kwargs)
+
+    def learn(self, *args: Any, **kwargs: Any) -> Self:
+        """The algorithm's own learn, with denormals flushed to zero while it runs (``flush_denormal``)."""
+        with flushed_denormals(self.flush_denormal):
+            return super().learn(*args, **kwargs)  # type: ignore[safe-super]

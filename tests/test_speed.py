@@ -19,7 +19,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
 from custom_policies.dqn.buffers import LeanReplayBuffer
 from custom_policies.flat import FlatViews
-from custom_policies.lean import flushed_denormals, mode_matters
+from custom_policies.lean import FlushesDenormals, flushed_denormals, mode_matters
 from custom_policies.optimizers import ChunkedRMSprop, FlatAdam
 from custom_policies.ppo.policies import LeanActorCritic
 from harness.config import load_experiment
@@ -257,7 +257,21 @@ def test_flat_rmsprop_is_torchs_bit_for_bit_with_dead_units_and_after_a_reload(f
     assert (flat.state[ours[0]]["square_avg"][:100] == 0).all()
 
 
-def test_denormals_are_flushed_while_a_dqn_learns_and_only_then():
+# One experiment per algorithm class the harness trains, with budgets shrunk to a rollout or two.
+FLUSHING = {
+    "ddqn-initial": ("policy.net_arch=[16]",),  # PaperDQN
+    "ppo": ("algo.n_steps=32",),  # PaperPPO
+    "dqn-zoo": ("algo.learning_starts=10", "algo.train_freq=8", "algo.gradient_steps=2"),  # SB3 DQN
+    "qrdqn-zoo": ("algo.learning_starts=10", "algo.train_freq=8", "algo.gradient_steps=2"),  # QR-DQN
+    "ppo-zoo": ("algo.n_steps=4", "algo.batch_size=32"),  # SB3 PPO, 8 envs
+    "trpo-zoo": ("algo.n_steps=16", "algo.batch_size=32"),  # TRPO, 2 envs
+}
+
+
+@pytest.mark.parametrize("experiment", FLUSHING)
+def test_denormals_are_flushed_while_an_algorithm_learns_and_only_then(experiment):
+    """``algo.flush_denormal`` (FlushesDenormals) on every algorithm class: flushed inside learn with
+    true, torch's default with false, and restored after either."""
     denormal = th.tensor(1e-39)
     assert float(denormal * 1.0) != 0.0
     with flushed_denormals():
@@ -273,8 +287,9 @@ def test_denormals_are_flushed_while_a_dqn_learns_and_only_then():
 
     for flag, expected in (("true", True), ("false", False)):
         Probe.flushed = []
-        model = build("ddqn-initial", "policy.net_arch=[16]", f"algo.flush_denormal={flag}")
-        model.learn(50, callback=Probe())
+        model = build(experiment, *FLUSHING[experiment], f"algo.flush_denormal={flag}")
+        assert isinstance(model, FlushesDenormals) and model.flush_denormal is expected
+        model.learn(64, callback=Probe())
         assert Probe.flushed and set(Probe.flushed) == {expected}
         assert float(denormal * 1.0) != 0.0  # restored after learn
 

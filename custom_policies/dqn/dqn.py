@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Literal, Self, get_args
+from typing import Any, ClassVar, Literal, get_args
 
 import numpy as np
 import torch as th
@@ -21,7 +21,7 @@ from custom_policies.dqn.dense_step import DenseGradient
 from custom_policies.dqn.losses import LOSSES, Loss, keras_accuracy, loss_and_grad, td_targets
 from custom_policies.dqn.policies import PaperQNetwork, PaperQPolicy, dense_layers
 from custom_policies.flat import lean_step
-from custom_policies.lean import flushed_denormals
+from custom_policies.flushing import FlushingDQN
 from custom_policies.metrics import ReportsStepMetrics, RunningMeans
 from custom_policies.optimizers import compilable_step, flat_counterpart
 from custom_policies.precision import Precision, resolve_precision
@@ -30,7 +30,7 @@ TargetMode = Literal["online", "target", "double"]
 TARGET_MODES: tuple[str, ...] = get_args(TargetMode)
 
 
-class PaperDQN(ReportsStepMetrics, DQN):
+class PaperDQN(ReportsStepMetrics, FlushingDQN):
     """SB3's DQN with the settings the paper needs and SB3 lacks.
 
     :param target_mode: ``online``: Y = r + g max_a Q(s', a), no target network (the paper's DQN);
@@ -97,7 +97,6 @@ class PaperDQN(ReportsStepMetrics, DQN):
         self.precision = precision
         self.channels_last = channels_last
         self.compile = compile
-        self.flush_denormal = flush_denormal
         self.target_update_per_episode = target_update_interval == "episode"
         self._episode_ended = False
         steps = 1 if self.target_update_per_episode else int(target_update_interval)
@@ -105,8 +104,9 @@ class PaperDQN(ReportsStepMetrics, DQN):
             policy,
             env,
             # None (no clipping) is handled in train(); SB3 only stores the value, though typed float.
-            max_grad_norm=max_grad_norm,  # type: ignore[arg-type]
+            max_grad_norm=max_grad_norm,
             target_update_interval=steps,
+            flush_denormal=flush_denormal,
             **kwargs,
         )
 
@@ -137,11 +137,6 @@ class PaperDQN(ReportsStepMetrics, DQN):
         if self._convolutional and self.channels_last:
             # Module.to accepts memory_format at runtime (torch docs), but its typed overloads omit it.
             self.policy.to(memory_format=th.channels_last)  # type: ignore[call-overload]
-
-    def learn(self, *args: Any, **kwargs: Any) -> Self:
-        """SB3's learn, with denormals flushed to zero while it runs (``flush_denormal``)."""
-        with flushed_denormals(self.flush_denormal):
-            return super().learn(*args, **kwargs)
 
     def predict(
         self,
