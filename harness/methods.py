@@ -18,7 +18,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import torch as th
+from sb3_contrib import TRPO
 from sb3_contrib.qrdqn.policies import QRDQNPolicy
+from stable_baselines3 import PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor, NatureCNN
@@ -26,7 +28,7 @@ from stable_baselines3.dqn.policies import DQNPolicy
 from torch import nn
 
 from custom_policies import KeypointCNN, PaperCNN, PaperDQN, PaperPPO, SmallCNN
-from custom_policies.flushing import FlushingDQN, FlushingPPO, FlushingQRDQN, FlushingTRPO
+from custom_policies.flushing import FlushingDQN, FlushingQRDQN
 from custom_policies.initializers import INIT_SCHEMES
 from custom_policies.optimizers import ChunkedRMSprop
 from harness.errors import HarnessError
@@ -267,7 +269,7 @@ METHODS: dict[str, Method] = {
         critic_value,
         actor_critic_defaults,
     ),
-    "sb3-ppo": Method(FlushingPPO, "MlpPolicy", "Stable-Baselines3 PPO", critic_value, actor_critic_defaults),
+    "sb3-ppo": Method(PPO, "MlpPolicy", "Stable-Baselines3 PPO", critic_value, actor_critic_defaults),
     "sb3-dqn": Method(
         FlushingDQN, "MlpPolicy", "Stable-Baselines3 DQN", max_q, q_policy_defaults, explores=True
     ),
@@ -279,7 +281,7 @@ METHODS: dict[str, Method] = {
         quantile_policy_defaults,
         explores=True,
     ),
-    "trpo": Method(FlushingTRPO, "MlpPolicy", "sb3-contrib TRPO", critic_value, actor_critic_defaults),
+    "trpo": Method(TRPO, "MlpPolicy", "sb3-contrib TRPO", critic_value, actor_critic_defaults),
 }
 
 

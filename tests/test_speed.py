@@ -23,6 +23,7 @@ from custom_policies.lean import FlushesDenormals, flushed_denormals, mode_matte
 from custom_policies.optimizers import ChunkedRMSprop, FlatAdam
 from custom_policies.ppo.policies import LeanActorCritic
 from harness.config import load_experiment
+from harness.errors import HarnessError
 from harness.reproduce import ReproduceSettings, matrix
 from tests.conftest import build
 
@@ -257,21 +258,18 @@ def test_flat_rmsprop_is_torchs_bit_for_bit_with_dead_units_and_after_a_reload(f
     assert (flat.state[ours[0]]["square_avg"][:100] == 0).all()
 
 
-# One experiment per algorithm class the harness trains, with budgets shrunk to a rollout or two.
+# One experiment per algorithm class with algo.flush_denormal (the DQN family), budgets shrunk.
 FLUSHING = {
     "ddqn-initial": ("policy.net_arch=[16]",),  # PaperDQN
-    "ppo": ("algo.n_steps=32",),  # PaperPPO
     "dqn-zoo": ("algo.learning_starts=10", "algo.train_freq=8", "algo.gradient_steps=2"),  # SB3 DQN
     "qrdqn-zoo": ("algo.learning_starts=10", "algo.train_freq=8", "algo.gradient_steps=2"),  # QR-DQN
-    "ppo-zoo": ("algo.n_steps=4", "algo.batch_size=32"),  # SB3 PPO, 8 envs
-    "trpo-zoo": ("algo.n_steps=16", "algo.batch_size=32"),  # TRPO, 2 envs
 }
 
 
 @pytest.mark.parametrize("experiment", FLUSHING)
 def test_denormals_are_flushed_while_an_algorithm_learns_and_only_then(experiment):
-    """``algo.flush_denormal`` (FlushesDenormals) on every algorithm class: flushed inside learn with
-    true, torch's default with false, and restored after either."""
+    """``algo.flush_denormal`` (FlushesDenormals) on each DQN-family class: flushed inside learn with
+    true, torch's default with false, and restored after either; the actor-critic classes lack it."""
     denormal = th.tensor(1e-39)
     assert float(denormal * 1.0) != 0.0
     with flushed_denormals():
@@ -292,6 +290,10 @@ def test_denormals_are_flushed_while_an_algorithm_learns_and_only_then(experimen
         model.learn(64, callback=Probe())
         assert Probe.flushed and set(Probe.flushed) == {expected}
         assert float(denormal * 1.0) != 0.0  # restored after learn
+    for other in ("ppo", "ppo-zoo", "trpo-zoo"):  # torch's default arithmetic, and no such key
+        assert not isinstance(build(other), FlushesDenormals)
+        with pytest.raises(HarnessError, match="flush_denormal"):
+            build(other, "algo.flush_denormal=true")
 
 
 def test_lean_replay_buffer_samples_sb3s_batches_without_sharing_its_arrays():

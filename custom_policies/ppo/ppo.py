@@ -13,13 +13,12 @@ from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.policies import BasePolicy
 
 from custom_policies.flat import lean_step
-from custom_policies.flushing import FlushingPPO
 from custom_policies.optimizers import flat_counterpart
 from custom_policies.ppo.buffers import RewardToGoRolloutBuffer
 from custom_policies.ppo.policies import ActorPass, PaperActorCriticPolicy, clip_terms
 
 
-class PaperPPO(FlushingPPO):
+class PaperPPO(PPO):
     """SB3's PPO with the paper's update: separate actor and critic steps, each with its own Adam.
 
     Per rollout ("epoch" in the paper): up to ``n_epochs`` full-batch actor iterations on -L_CLIP
@@ -33,8 +32,6 @@ class PaperPPO(FlushingPPO):
     :param vf_learning_rate: the critic's Adam learning rate.
     :param vf_n_epochs: full-batch critic iterations per rollout.
     :param rollout_buffer_class: :class:`RewardToGoRolloutBuffer`, the paper's value targets.
-    :param flush_denormal: train with denormal floats flushed to zero, as the paper's TensorFlow does
-        (:class:`~custom_policies.lean.FlushesDenormals`).
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
