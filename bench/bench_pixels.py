@@ -4,7 +4,8 @@
    downsample + binarise), and the preprocessing alone as a share of render time (goal <= 10%).
 2. The paper CNN's batch-32 RMSprop gradient step (PaperDQN.train on real frames in its replay
    buffer): plain fp32 (torch's RMSprop, contiguous layout, glibc's default allocator) against the
-   fast path (bf16 autocast on the convolutions, channels_last, ChunkedRMSprop with its large
+   fast path (cnn-dqn's ``precision: auto``: bf16 autocast on the convolutions where the CPU has AMX
+   or AVX512-BF16, else fp32; channels_last, ChunkedRMSprop with its large
    tensors fused into one compiled pass, kept heap). Each variant runs in its own spawned process,
    since the allocator setting is process-wide. Also shown: fp32 with the fast path's layout,
    optimizer and heap, to separate what bf16 adds, and the fast path with RMSprop in eager chunks,
@@ -49,9 +50,9 @@ from harness.pixels import CROP_TOP, FastPixelObservation, PixelObservation, bin
 VARIANTS = {
     "plain fp32": ["algo.precision=fp32", "algo.channels_last=false"],
     "fp32, fast layout/optimizer/heap": ["algo.precision=fp32"],
-    "fast path (bf16)": ["algo.precision=bf16"],
-    "fast path, RMSprop in eager chunks": ["algo.precision=bf16", "policy.optimizer_kwargs.fuse_large=false"],
-    "fast path, autograd's dense head": ["algo.precision=bf16"],
+    "fast path": ["algo.precision=auto"],
+    "fast path, RMSprop in eager chunks": ["algo.precision=auto", "policy.optimizer_kwargs.fuse_large=false"],
+    "fast path, autograd's dense head": ["algo.precision=auto"],
 }
 # Every variant updates with torch's element-wise kernels (HARNESS_NATIVE=0), as before the native
 # RMSprop pass: at --threads 2 ChunkedRMSprop leaves the large tensors to them anyway, and the
@@ -184,13 +185,21 @@ def preprocessing_section(frames: int) -> None:
 
 def cnn_section(steps: int, threads: int) -> None:
     """Section 2: the paper CNN's gradient step, plain fp32 against the fast path."""
+    from custom_policies.precision import resolve_precision
+
+    dtype = resolve_precision("auto", th.device("cpu"))
+    print(
+        f"precision auto on this CPU: {'bf16' if dtype else 'fp32'}"
+        + ("" if dtype else " (no AMX or AVX512-BF16: bf16 would be emulated, so the fast path stays fp32)")
+    )
     times = {}
     for variant in VARIANTS:
         times[variant] = cnn_step_s(variant, steps, threads)
         print(f"paper CNN step, {variant}: {times[variant]:.3f} s (median of {steps})", flush=True)
-    plain, fast = times["plain fp32"], times["fast path (bf16)"]
+    plain, fast = times["plain fp32"], times["fast path"]
     print(f"paper CNN step ratio fast / plain fp32: {fast / plain:.3f} (goal <= 0.15)")
-    print(f"  bf16 alone: {fast / times['fp32, fast layout/optimizer/heap']:.3f} of fp32 on the same path")
+    same_path = times["fp32, fast layout/optimizer/heap"]
+    print(f"  precision auto alone: {fast / same_path:.3f} of fp32 on the same path")
     chunked = times["fast path, RMSprop in eager chunks"]
     print(f"  the fused RMSprop pass alone: {fast / chunked:.3f} of the eager chunks on the same path")
     autograd = times["fast path, autograd's dense head"]

@@ -3,7 +3,8 @@
 ``dqn/`` (PaperDQN, its Q-networks and policy), ``ppo/`` (PaperPPO, its policy and rollout buffer),
 ``extractors`` (PaperCNN, SmallCNN, KeypointCNN), ``optimizers`` (ChunkedRMSprop),
 ``flat`` and ``dense`` (flat optimizer buffers, written-out dense backward), ``lean`` (mode switches,
-denormals), ``initializers`` (Keras weight init), ``precision`` (autocast dtype), ``memory`` (glibc heap
+denormals), ``flushing`` (SB3's DQN and sb3-contrib's QR-DQN with denormals flushed),
+``initializers`` (Keras weight init), ``precision`` (autocast dtype), ``memory`` (glibc heap
 setting), ``metrics`` (the algorithm-logger contract). Nothing here imports the harness.
 """
 
