@@ -8,10 +8,11 @@
    or AVX512-BF16, else fp32; channels_last, ChunkedRMSprop with its large
    tensors fused into one compiled pass, kept heap). Each variant runs in its own spawned process,
    since the allocator setting is process-wide. Also shown: fp32 with the fast path's layout,
-   optimizer and heap, to separate what bf16 adds, and the fast path with RMSprop in eager chunks,
-   to separate what the fused pass adds, and the fast path with autograd's backward through the
-   dense head too (the plain variant's), to separate what the written-out head adds (the products
-   over s's rows only, the weight gradient written once in place). Goal: fast / plain <= 0.15.
+   optimizer and heap, to separate what bf16 adds where auto picks it, and the fast path with
+   RMSprop in eager chunks, to separate what the fused pass adds, and the fast path with autograd's
+   backward through the dense head too (the plain variant's), to separate what the written-out head
+   adds (the products over s's rows only, the weight gradient written once in place). Goal: fast /
+   plain <= 0.15.
 3. Env steps/s during training of cnn-dqn-stack (after learning_starts) and cnn-ppo.
 4. The fast renderer (env.renderer: fast, harness.fast_render) against render() + PixelObservation,
    both timed in this run on the same visited states: frames/s one state per call (the per-env

@@ -55,8 +55,8 @@ class PaperDQN(ReportsStepMetrics, FlushingDQN):
         saves about 0.4 ms a gradient step on the paper's network, so it pays only beyond some
         10,000 gradient steps, and compiled kernels change the floating-point order (the eager
         path gives SB3-identical arithmetic). README "Speed" has the measurements.
-    :param flush_denormal: train with denormal floats flushed to zero
-        (:func:`~custom_policies.lean.flushed_denormals`), as the paper's TensorFlow does. RMSprop's
+    :param flush_denormal: (:class:`~custom_policies.lean.FlushesDenormals`'s, default true) train
+        with denormal floats flushed to zero, as the paper's TensorFlow does. RMSprop's
         square averages of never-updated weights decay into denormals, which make its step several
         times slower; the paper's runs give the same episodes either way.
     Other parameters are SB3's. Each gradient step also computes the paper's "accuracy"
@@ -84,7 +84,6 @@ class PaperDQN(ReportsStepMetrics, FlushingDQN):
         precision: Precision = "fp32",
         channels_last: bool = True,
         compile: bool = False,
-        flush_denormal: bool = True,
         **kwargs: Any,
     ) -> None:
         if target_mode not in TARGET_MODES:
@@ -106,7 +105,6 @@ class PaperDQN(ReportsStepMetrics, FlushingDQN):
             # None (no clipping) is handled in train(); SB3 only stores the value, though typed float.
             max_grad_norm=max_grad_norm,
             target_update_interval=steps,
-            flush_denormal=flush_denormal,
             **kwargs,
         )
 
