@@ -23,7 +23,6 @@ head) gets None, and its caller uses ``model.predict``.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from functools import partial
 
 import torch as th
@@ -33,10 +32,8 @@ from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.dqn.policies import DQNPolicy
 
 from custom_policies.dqn.policies import dense_greedy_actions, dense_layers, dense_values, relu_layers
+from custom_policies.lean import GreedyActions
 from custom_policies.ppo.policies import LeanActorCritic
-
-GreedyActions = Callable[[th.Tensor], th.Tensor]
-"""A batch of observations (a tensor on the policy's device) -> its greedy actions, shape (batch,)."""
 
 
 def _keeps(policy: BasePolicy, base: type[BasePolicy], *methods: str) -> bool:

@@ -15,14 +15,16 @@ does the same for a training run.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any, Self
+from typing import Any, Literal, Self
 
+import numpy as np
 import torch as th
+from sb3_contrib.qrdqn.policies import QuantileNetwork
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.distributions import CategoricalDistribution
-from stable_baselines3.common.policies import BaseModel
+from stable_baselines3.common.policies import BaseModel, BasePolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor, MlpExtractor, NatureCNN
 from stable_baselines3.dqn.policies import QNetwork
 from torch import nn
@@ -45,6 +47,7 @@ MODE_FREE_MODULES: tuple[type[nn.Module], ...] = (
     NatureCNN,
     MlpExtractor,
     QNetwork,
+    QuantileNetwork,
 )
 """torch's and SB3's modules whose forward never reads ``training`` (torch's mode-dependent ones are
 dropout and the normalisation layers); any other class opts in with its own ``mode_free = True``
@@ -76,6 +79,48 @@ class SkipsRedundantModeSwitch(BaseModel):
             self._mode_matters = mode_matters(self)
         if self._mode_matters and mode != self.training:
             super().set_training_mode(mode)
+
+
+GreedyActions = Callable[[th.Tensor], th.Tensor]
+"""A batch of observations (a tensor on the policy's device) -> its greedy actions, shape (batch,)."""
+
+
+class ShortGreedyPredict(BasePolicy):
+    """Mixin for a value-based SB3 policy (DQN's, QR-DQN's, whose ``_predict`` is greedy whatever
+    ``deterministic`` says): ``predict`` of a batch of array observations takes a short path.
+
+    The short path does what SB3's ``BasePolicy.predict`` does for such a batch (eval mode, a tensor
+    on the policy's device, the greedy actions, a numpy array of shape (n_envs,)) without its
+    per-call checks and copies: a tenth of a millisecond an env step. The actions come from
+    :meth:`short_greedy` where it gives a function, else from ``_predict``. Anything else (one
+    unbatched observation, a dict) goes to SB3's path.
+    """
+
+    _greedy: tuple[GreedyActions | None, th.device] | Literal[False] = False  # False: not decided yet
+
+    def short_greedy(self) -> GreedyActions | None:
+        """``_predict``'s arithmetic without module dispatch, or None (then ``_predict`` serves);
+        asked once, at the first short-path call: the networks do not change their architecture."""
+        return None
+
+    def predict(
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        space_shape = self.observation_space.shape
+        if not isinstance(observation, np.ndarray) or observation.shape[1:] != space_shape or not space_shape:
+            return super().predict(observation, state, episode_start, deterministic)
+        self.set_training_mode(False)
+        if self._greedy is False:
+            self._greedy = (self.short_greedy(), self.device)  # the device lookup walks the parameters
+        greedy, device = self._greedy
+        with th.inference_mode():
+            obs = th.as_tensor(observation, device=device)
+            actions = greedy(obs) if greedy is not None else self._predict(obs, deterministic)
+        return actions.cpu().numpy(), state
 
 
 class UncheckedCategoricalDistribution(CategoricalDistribution):

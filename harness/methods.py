@@ -28,9 +28,9 @@ from stable_baselines3.dqn.policies import DQNPolicy
 from torch import nn
 
 from custom_policies import KeypointCNN, PaperCNN, PaperDQN, PaperPPO, SmallCNN
-from custom_policies.flushing import FlushingDQN, FlushingQRDQN
 from custom_policies.initializers import INIT_SCHEMES
 from custom_policies.optimizers import ChunkedRMSprop
+from custom_policies.qrdqn import LeanQRDQN
 from harness.errors import HarnessError
 
 ACTIVATIONS: dict[str, type[nn.Module]] = {
@@ -257,6 +257,17 @@ def _paper_dqn(summary: str, target_mode: str, dueling: bool = False) -> Method:
     return Method(PaperDQN, "PaperQPolicy", summary, max_q, q_policy_defaults, fixed, explores=True)
 
 
+SB3_DQN: Mapping[str, Any] = {
+    "algo.target_mode": "target",
+    "algo.loss": "huber",
+    "algo.exploration_decay": None,
+    "policy.init": "sb3",
+    "policy.dueling": False,
+}
+"""What makes PaperDQN SB3's DQN: its target network, smooth L1 loss, linear epsilon schedule and
+QNetwork. With these PaperDQN's step is SB3's arithmetic on the written-out gradient, and a run
+learns SB3's DQN's weights bit for bit (tests/test_speed.py); PaperDQN's other defaults are SB3's."""
+
 METHODS: dict[str, Method] = {
     "dqn": _paper_dqn("the paper's DQN: no target network", "online"),
     "dqn-target": _paper_dqn("DQN with a target network (SB3's targets, the paper's settings)", "target"),
@@ -271,10 +282,16 @@ METHODS: dict[str, Method] = {
     ),
     "sb3-ppo": Method(PPO, "MlpPolicy", "Stable-Baselines3 PPO", critic_value, actor_critic_defaults),
     "sb3-dqn": Method(
-        FlushingDQN, "MlpPolicy", "Stable-Baselines3 DQN", max_q, q_policy_defaults, explores=True
+        PaperDQN,
+        "PaperQPolicy",
+        "Stable-Baselines3 DQN (SB3's targets, loss and schedule on PaperDQN's lean path: SB3's bits)",
+        max_q,
+        q_policy_defaults,
+        SB3_DQN,
+        explores=True,
     ),
     "qrdqn": Method(
-        FlushingQRDQN,
+        LeanQRDQN,
         "MlpPolicy",
         "sb3-contrib QR-DQN",
         max_mean_quantile,

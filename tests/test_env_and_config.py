@@ -127,7 +127,9 @@ def test_override_validation(override, message):
 def test_method_specific_keys_are_checked():
     with pytest.raises(HarnessError, match="policy.dueling is not supported by method ppo"):
         load_experiment("ppo", ["policy.dueling=true"])
-    with pytest.raises(HarnessError, match="unknown key algo.target_mode for method sb3-dqn"):
+    with pytest.raises(
+        HarnessError, match="algo.target_mode is decided by method sb3-dqn .* use method: ddqn"
+    ):
         load_experiment("dqn-zoo", ["algo.target_mode=double"])
 
 

@@ -370,8 +370,17 @@ def test_flat_adam_is_torchs_bit_for_bit_in_place_replaced_and_reloaded(amsgrad)
 @pytest.mark.parametrize(
     "experiment, overrides, steps",
     [
-        ("dqn-zoo", ("algo.learning_starts=100", "algo.train_freq=16", "algo.gradient_steps=8"), 600),
-        ("qrdqn-zoo", ("algo.learning_starts=100", "algo.train_freq=16", "algo.gradient_steps=8"), 600),
+        # sb3-contrib's own QRDQN.train (a tanh network: LeanQRDQN writes out ReLU ones only, in place)
+        (
+            "qrdqn-zoo",
+            (
+                "algo.learning_starts=100",
+                "algo.train_freq=16",
+                "algo.gradient_steps=8",
+                "policy.activation=tanh",
+            ),
+            600,
+        ),
         ("ppo-sb3", ("algo.n_steps=64", "algo.batch_size=32", "algo.n_epochs=3"), 256),
         ("trpo-zoo", ("algo.n_steps=64", "algo.batch_size=64", "algo.n_critic_updates=3"), 256),
     ],

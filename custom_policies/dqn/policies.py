@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from functools import partial
+from typing import Any
 
-import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor, create_mlp
@@ -13,7 +13,7 @@ from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
 from torch import nn
 
 from custom_policies.initializers import init_weights
-from custom_policies.lean import SkipsRedundantModeSwitch
+from custom_policies.lean import GreedyActions, ShortGreedyPredict, SkipsRedundantModeSwitch
 
 
 class PaperQNetwork(QNetwork):
@@ -111,15 +111,14 @@ def dense_greedy_actions(layers: list[nn.Linear], obs: th.Tensor) -> th.Tensor:
     return dense_values(layers, obs).argmax(dim=1).reshape(-1)
 
 
-class PaperQPolicy(SkipsRedundantModeSwitch, DQNPolicy):
+class PaperQPolicy(ShortGreedyPredict, SkipsRedundantModeSwitch, DQNPolicy):
     """SB3's DQN policy with a dueling head, a named weight init, and the extractor's autocast dtype.
 
-    Mode switches skip SB3's redundant walks (:mod:`custom_policies.lean`); :meth:`predict` takes a
-    short path for batched array observations.
+    Mode switches skip SB3's redundant walks, and ``predict`` takes a short path for batched array
+    observations (:mod:`custom_policies.lean`).
     """
 
     mode_free = True  # its forward never reads self.training (custom_policies.lean)
-    _dense_layers: list[nn.Linear] | Literal[False] | None = False  # predict's; False: not decided yet
 
     def __init__(
         self,
@@ -136,34 +135,10 @@ class PaperQPolicy(SkipsRedundantModeSwitch, DQNPolicy):
         self.features_dtype = features_dtype
         super().__init__(observation_space, action_space, *args, **kwargs)
 
-    def predict(
-        self,
-        observation: np.ndarray | dict[str, np.ndarray],
-        state: tuple[np.ndarray, ...] | None = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = False,
-    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        """SB3's predict; a batch of array observations (what a VecEnv gives) takes a short path.
-
-        The short path does what SB3's does for it (eval mode, tensor on the policy's device, the
-        Q-network's greedy action, a numpy array of shape (n_envs,)) without its per-call checks and
-        copies: a tenth of a millisecond an env step. Anything else (one unbatched observation, a
-        dict) goes to SB3's.
-        """
-        space_shape = self.observation_space.shape
-        if not isinstance(observation, np.ndarray) or observation.shape[1:] != space_shape or not space_shape:
-            return super().predict(observation, state, episode_start, deterministic)
-        self.set_training_mode(False)
-        if self._dense_layers is False:  # decided once: the network does not change its architecture
-            self._dense_layers = dense_layers(self.q_net)
-        layers = self._dense_layers
-        with th.inference_mode():
-            if layers is None:
-                actions = self._predict(th.as_tensor(observation, device=self.device), deterministic)
-            else:  # QNetwork._predict's arithmetic, without module dispatch or the device lookup
-                obs = th.as_tensor(observation, device=layers[0].weight.device)
-                actions = dense_greedy_actions(layers, obs)
-        return actions.cpu().numpy(), state
+    def short_greedy(self) -> GreedyActions | None:
+        """QNetwork._predict's arithmetic without module dispatch, for a plain dense ReLU network."""
+        layers = dense_layers(self.q_net)
+        return partial(dense_greedy_actions, layers) if layers is not None else None
 
     def make_q_net(self) -> QNetwork:
         net_args = self._update_features_extractor(self.net_args, features_extractor=None)

@@ -1,0 +1,110 @@
+"""sb3-contrib's QR-DQN with its quantile network's gradient written out, bit for bit.
+
+sb3-contrib's ``QRDQN.train`` runs each gradient step through autograd: the quantile network's
+forward passes of s and s' as module calls, the quantile Huber loss, and autograd's backward over
+both. For the zoo's 4-256-256-2 network at batch 64 the graph and engine cost about as much as the
+arithmetic. :class:`LeanQRDQN` computes the same step with the calls autograd itself makes: the
+network's forward passes with F.linear's own ``addmm`` (:func:`~custom_policies.dqn.policies.dense_values`),
+the loss and its gradient with respect to the quantiles through autograd (sb3-contrib's own
+``quantile_huber_loss``, from a leaf), and the network's backward written out
+(:func:`~custom_policies.dense.dense_backward`, autograd's kernels in autograd's order). The weights
+after training are sb3-contrib's bit for bit (tested); a network this does not cover (another
+extractor or activation, a subclass) takes sb3-contrib's own ``train``.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar, Literal
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from sb3_contrib import QRDQN
+from sb3_contrib.common.utils import quantile_huber_loss
+from sb3_contrib.qrdqn.policies import QuantileNetwork
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.torch_layers import FlattenExtractor
+from torch import nn
+
+from custom_policies.dense import dense_backward
+from custom_policies.dqn.policies import dense_values, relu_layers
+from custom_policies.flat import lean_step
+from custom_policies.flushing import FlushingQRDQN
+from custom_policies.qrdqn.policies import LeanQRDQNPolicy
+
+
+def quantile_layers(network: nn.Module) -> list[nn.Linear] | None:
+    """The Linear layers of sb3-contrib's own ``QuantileNetwork`` over flat observations with ReLU
+    between them (what :meth:`LeanQRDQN.train` writes out), or None for anything else."""
+    if type(network) is not QuantileNetwork or type(network.features_extractor) is not FlattenExtractor:
+        return None
+    return relu_layers(network.quantile_net)
+
+
+class LeanQRDQN(FlushingQRDQN):
+    """sb3-contrib's QR-DQN (with :class:`~custom_policies.lean.FlushesDenormals`) whose ``train``
+    writes out the quantile network's forward and backward passes; the same weights bit for bit.
+
+    Its ``MlpPolicy`` is :class:`~custom_policies.qrdqn.policies.LeanQRDQNPolicy`: sb3-contrib's,
+    without the per-env-step mode switches and checks. Its parameters are QR-DQN's; nothing here is
+    configurable, as nothing here changes a result.
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        **QRDQN.policy_aliases,
+        "MlpPolicy": LeanQRDQNPolicy,
+    }
+
+    _layers: tuple[list[nn.Linear], list[nn.Linear]] | Literal[False] | None = False  # False: not decided
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_layers"]
+
+    def _quantile_layers(self) -> tuple[list[nn.Linear], list[nn.Linear]] | None:
+        """The online and the target network's layers, where both are plain dense ReLU networks."""
+        if self._layers is False:
+            online, target = quantile_layers(self.quantile_net), quantile_layers(self.quantile_net_target)
+            self._layers = (online, target) if online is not None and target is not None else None
+        return self._layers
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        """sb3-contrib's ``QRDQN.train``, each step's arithmetic unchanged (its lines are quoted)."""
+        layers = self._quantile_layers()
+        if layers is None:
+            return super().train(gradient_steps, batch_size)
+        online, target = layers
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        optimizer_step = lean_step(self.policy.optimizer)
+        assert isinstance(self.action_space, spaces.Discrete), "QR-DQN acts in a discrete space"
+        shape = (-1, self.n_quantiles, int(self.action_space.n))  # QuantileNetwork.forward's view
+        losses = []
+        for _ in range(gradient_steps):
+            assert self.replay_buffer is not None, "train() runs after _setup_model"
+            replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+            discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
+            with th.no_grad():
+                next_quantiles = dense_values(target, replay_data.next_observations).view(shape)
+                next_greedy_actions = next_quantiles.mean(dim=1, keepdim=True).argmax(dim=2, keepdim=True)
+                next_greedy_actions = next_greedy_actions.expand(batch_size, self.n_quantiles, 1)
+                next_quantiles = next_quantiles.gather(dim=2, index=next_greedy_actions).squeeze(dim=2)
+                target_quantiles = replay_data.rewards + (1 - replay_data.dones) * discounts * next_quantiles
+                inputs: list[th.Tensor] = []
+                outputs = dense_values(online, replay_data.observations, inputs)
+            # From here autograd runs the loss alone: its gradient reaches this leaf, not the network.
+            current_quantiles = outputs.view(shape).detach().requires_grad_()
+            actions = replay_data.actions[..., None].long().expand(batch_size, self.n_quantiles, 1)
+            chosen = th.gather(current_quantiles, dim=2, index=actions).squeeze(dim=2)
+            loss = quantile_huber_loss(chosen, target_quantiles, sum_over_quantiles=True)
+            losses.append(loss.item())
+            loss.backward()
+            assert current_quantiles.grad is not None
+            # The network's backward as autograd's ViewBackward0 and AddmmBackward0s run it, in place.
+            with th.no_grad():
+                dense_backward(online, current_quantiles.grad.view(len(outputs), -1), inputs, "relu")
+            if self.max_grad_norm is not None:
+                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            optimizer_step()
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/loss", np.mean(losses))
