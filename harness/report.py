@@ -175,9 +175,25 @@ PACKAGES = (
 )
 
 
+def cpu_text(cpuinfo: Path = Path("/proc/cpuinfo")) -> str:
+    """The processor's model and vendor (Linux's ``cpuinfo``; elsewhere ``platform.processor()``).
+
+    Results depend on it: torch's CPU kernels sum in an order that depends on the processor, so
+    the same code, packages and seeds gave other episodes on an AMD EPYC than on Intel machines
+    (docs/seeds-2026-12-21/).
+    """
+    try:
+        fields = dict(line.split(":", 1) for line in cpuinfo.read_text().splitlines() if ":" in line)
+    except OSError:
+        return platform.processor() or "unknown"
+    fields = {key.strip(): value.strip() for key, value in fields.items()}
+    model, vendor = fields.get("model name", platform.processor() or "unknown"), fields.get("vendor_id")
+    return f"{model} ({vendor})" if vendor else model
+
+
 def versions_text() -> str:
-    """Python, the platform and the installed versions of the packages the results depend on."""
-    lines = [f"python {platform.python_version()}", f"platform {platform.platform()}"]
+    """Python, the platform, the CPU and the installed versions of the packages the results depend on."""
+    lines = [f"python {platform.python_version()}", f"platform {platform.platform()}", f"cpu {cpu_text()}"]
     for name in PACKAGES:
         try:
             lines.append(f"{name} {metadata.version(name)}")
@@ -273,7 +289,7 @@ def results_markdown(
             f"{caption} Data: [figures/{name[:-4]}.csv](figures/{name[:-4]}.csv).",
             "",
         ]
-    lines += ["Package versions of this report's environment: [versions.txt](versions.txt).", ""]
+    lines += ["Package versions and the CPU of this report's environment: [versions.txt](versions.txt).", ""]
     return "\n".join(lines)
 
 

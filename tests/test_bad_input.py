@@ -246,6 +246,8 @@ def test_a_damaged_run_is_named_and_left_out_of_the_report(world, tmp_path):
     assert summary["seeds"].tolist() == [1] and summary["mean"].notna().all()
     versions = (tmp_path / "results" / "versions.txt").read_text()
     assert versions.startswith("python ") and "stable_baselines3 2." in versions
+    cpu = [line for line in versions.splitlines() if line.startswith("cpu ")]
+    assert len(cpu) == 1 and cpu[0] != "cpu unknown"  # episodes depend on the processor
 
 
 if __name__ == "__main__":  # python -m tests.test_bad_input: the table of cases, as a markdown table

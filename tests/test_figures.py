@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import platform
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +11,7 @@ import pandas as pd
 import pytest
 
 from harness.figures import line_style
-from harness.report import report
+from harness.report import cpu_text, report
 from harness.stats import bootstrap_band, probability_of_improvement, probability_of_improvement_ci
 
 HEADER = "episode,timesteps,score,reward,loss,accuracy,q_value,epsilon,wall_s\n"
@@ -146,3 +147,15 @@ def test_tuned_table_sets_each_tuned_row_beside_its_faithful_and_zoo_rows(tmp_pa
     assert cells[7].startswith("z-zoo 450.0 [")
     # median wall: b-tuned runs end at 0.1, 0.2, 0.2 s; z-zoo's at 0.5 s each
     assert cells[8] == "0 / 0" and cells[9] == "0.40"
+
+
+def test_versions_name_the_cpu_from_cpuinfo_or_the_platform(tmp_path):
+    """versions.txt's cpu line: episodes depend on the processor (docs/seeds-2026-12-21/)."""
+    cpuinfo = tmp_path / "cpuinfo"
+    cpuinfo.write_text(
+        "processor\t: 0\nvendor_id\t: GenuineIntel\nmodel name\t: Intel(R) Xeon(R) Platinum 8488C\n"
+        "flags\t\t: fpu amx_tile\n\nprocessor\t: 1\nvendor_id\t: GenuineIntel\n"
+        "model name\t: Intel(R) Xeon(R) Platinum 8488C\n"
+    )
+    assert cpu_text(cpuinfo) == "Intel(R) Xeon(R) Platinum 8488C (GenuineIntel)"
+    assert cpu_text(tmp_path / "missing") == (platform.processor() or "unknown")
