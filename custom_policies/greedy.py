@@ -30,6 +30,7 @@ from sb3_contrib.qrdqn.policies import QRDQNPolicy, QuantileNetwork
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from stable_baselines3.dqn.policies import DQNPolicy
+from torch import nn
 
 from custom_policies.dqn.policies import dense_greedy_actions, dense_layers, dense_values, relu_layers
 from custom_policies.lean import GreedyActions
@@ -41,6 +42,15 @@ def _keeps(policy: BasePolicy, base: type[BasePolicy], *methods: str) -> bool:
     return all(getattr(type(policy), name) is getattr(base, name) for name in methods)
 
 
+def quantile_layers(network: nn.Module) -> list[nn.Linear] | None:
+    """The Linear layers of sb3-contrib's own ``QuantileNetwork`` over flat observations with ReLU
+    between them, or None for anything else: what the greedy path below and
+    :meth:`~custom_policies.qrdqn.LeanQRDQN.train` compute without module dispatch."""
+    if type(network) is not QuantileNetwork or type(network.features_extractor) is not FlattenExtractor:
+        return None
+    return relu_layers(network.quantile_net)
+
+
 def greedy_actions(policy: BasePolicy) -> GreedyActions | None:
     """``policy._predict(obs, deterministic=True)``'s arithmetic without module dispatch, or None
     where ``policy`` is not one of the module docstring's (its caller then uses ``predict``)."""
@@ -48,11 +58,9 @@ def greedy_actions(policy: BasePolicy) -> GreedyActions | None:
         q_layers = dense_layers(policy.q_net)  # SB3's QNetwork or the harness's, plain dense ReLU
         if q_layers is not None:
             return partial(dense_greedy_actions, q_layers)
-    qr = isinstance(policy, QRDQNPolicy) and _keeps(policy, QRDQNPolicy, "_predict", "forward")
-    if qr and type(policy.quantile_net) is QuantileNetwork:
+    if isinstance(policy, QRDQNPolicy) and _keeps(policy, QRDQNPolicy, "_predict", "forward"):
         network = policy.quantile_net
-        flat = type(network.features_extractor) is FlattenExtractor
-        layers = relu_layers(network.quantile_net) if flat else None
+        layers = quantile_layers(network)
         if layers is not None:
             shape = (-1, network.n_quantiles, int(network.action_space.n))
 

@@ -96,7 +96,9 @@ class ShortGreedyPredict(BasePolicy):
     unbatched observation, a dict) goes to SB3's path.
     """
 
-    _greedy: tuple[GreedyActions | None, th.device] | Literal[False] = False  # False: not decided yet
+    # The short greedy function and a parameter whose device the observations go to (read at each
+    # call, so a policy moved with .to() follows); False: not decided yet.
+    _greedy: tuple[GreedyActions | None, th.Tensor | None] | Literal[False] = False
 
     def short_greedy(self) -> GreedyActions | None:
         """``_predict``'s arithmetic without module dispatch, or None (then ``_predict`` serves);
@@ -115,10 +117,10 @@ class ShortGreedyPredict(BasePolicy):
             return super().predict(observation, state, episode_start, deterministic)
         self.set_training_mode(False)
         if self._greedy is False:
-            self._greedy = (self.short_greedy(), self.device)  # the device lookup walks the parameters
-        greedy, device = self._greedy
-        with th.inference_mode():
-            obs = th.as_tensor(observation, device=device)
+            self._greedy = (self.short_greedy(), next(self.parameters(), None))
+        greedy, parameter = self._greedy
+        with th.inference_mode():  # self.device would walk the modules for a parameter at each call
+            obs = th.as_tensor(observation, device=parameter.device if parameter is not None else self.device)
             actions = greedy(obs) if greedy is not None else self._predict(obs, deterministic)
         return actions.cpu().numpy(), state
 

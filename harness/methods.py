@@ -266,7 +266,7 @@ SB3_DQN: Mapping[str, Any] = {
 }
 """What makes PaperDQN SB3's DQN: its target network, smooth L1 loss, linear epsilon schedule and
 QNetwork. With these PaperDQN's step is SB3's arithmetic on the written-out gradient, and a run
-learns SB3's DQN's weights bit for bit (tests/test_speed.py); PaperDQN's other defaults are SB3's."""
+learns SB3's DQN's weights bit for bit (tests/test_sb3_rows.py); PaperDQN's other defaults are SB3's."""
 
 METHODS: dict[str, Method] = {
     "dqn": _paper_dqn("the paper's DQN: no target network", "online"),

@@ -21,24 +21,15 @@ import torch as th
 from gymnasium import spaces
 from sb3_contrib import QRDQN
 from sb3_contrib.common.utils import quantile_huber_loss
-from sb3_contrib.qrdqn.policies import QuantileNetwork
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.torch_layers import FlattenExtractor
 from torch import nn
 
 from custom_policies.dense import dense_backward
-from custom_policies.dqn.policies import dense_values, relu_layers
+from custom_policies.dqn.policies import dense_values
 from custom_policies.flat import lean_step
 from custom_policies.flushing import FlushingQRDQN
+from custom_policies.greedy import quantile_layers
 from custom_policies.qrdqn.policies import LeanQRDQNPolicy
-
-
-def quantile_layers(network: nn.Module) -> list[nn.Linear] | None:
-    """The Linear layers of sb3-contrib's own ``QuantileNetwork`` over flat observations with ReLU
-    between them (what :meth:`LeanQRDQN.train` writes out), or None for anything else."""
-    if type(network) is not QuantileNetwork or type(network.features_extractor) is not FlattenExtractor:
-        return None
-    return relu_layers(network.quantile_net)
 
 
 class LeanQRDQN(FlushingQRDQN):
