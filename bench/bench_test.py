@@ -9,7 +9,10 @@ torch thread, checks that both give the same scores, and prints seconds per 1,00
 (median over the rounds) and the ratio new / old. A run that scores 500 makes 500 steps an episode,
 so its test of 100 episodes is 50,000 steps.
 
-Run: .venv/bin/python bench/bench_test.py [RUN_DIR ...]
+``--batch K`` adds a third side: the same seeds K side by side (``test.batch``), whose actions
+must be those of one at a time (``harness.episodes.greedy_predictor``).
+
+Run: .venv/bin/python bench/bench_test.py [RUN_DIR ...] [--batch 100]
 (default: seed 0 of dqn-zoo, qrdqn-zoo, ppo-sb3, trpo-zoo and dqn-v2 under runs/, as
 ``make reproduce`` leaves them)
 """
@@ -17,9 +20,11 @@ Run: .venv/bin/python bench/bench_test.py [RUN_DIR ...]
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import statistics
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import torch as th
@@ -55,31 +60,52 @@ def main() -> int:
     parser.add_argument("run_dirs", nargs="*", type=Path, help="finished run folders")
     parser.add_argument("--episodes", type=int, default=20, help="test seeds played each way a round")
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument(
+        "--batch",
+        type=int,
+        default=1,
+        help="also play the seeds K side by side (test.batch: K; a state row's default is 100) and "
+        "give its time and ratio to one at a time",
+    )
     args = parser.parse_args()
     run_dirs = args.run_dirs or [Path("runs") / row / "seed-0" for row in ROWS]
     missing = [str(d) for d in run_dirs if not (d / "model.zip").is_file()]
     if missing:
         print(f"bench_test: skipped, no finished run in {', '.join(missing)} (make reproduce writes them)")
         return 0
+    if args.batch < 1:
+        print(f"bench_test: --batch must be positive, got {args.batch}", file=sys.stderr)
+        return 2
     th.set_num_threads(1)
     seeds = held_out_seeds(args.episodes)
+    batched = args.batch > 1
     print(f"{args.episodes} test episodes each way, {args.rounds} alternating rounds, 1 torch thread")
-    print("| run | steps | old s / 1k steps | new s / 1k steps | new / old | same scores |")
-    print("| --- | --- | --- | --- | --- | --- |")
+    extra = f" batch {args.batch} s / 1k steps | batch {args.batch} / new |" if batched else ""
+    print(f"| run | steps | old s / 1k steps | new s / 1k steps | new / old |{extra} same scores |")
+    print("| --- | --- | --- | --- | --- |" + (" --- | --- |" if batched else "") + " --- |")
     for run_dir in run_dirs:
         config, _ = read_run_config(run_dir / "config.yaml")
+        config = dataclasses.replace(config, test_batch=1)  # "new": one at a time, as before
         model = load_model(config, run_dir / "model.zip", device="cpu")
-        times: dict[str, list[float]] = {"old": [], "new": []}
+        Loop = Callable[[BaseAlgorithm, Experiment, list[int]], list[int]]
+        sides: dict[str, tuple[Loop, Experiment]] = {"old": (old_loop, config), "new": (run_episodes, config)}
+        if batched:
+            sides["batch"] = (run_episodes, dataclasses.replace(config, test_batch=args.batch))
+        times: dict[str, list[float]] = {side: [] for side in sides}
         results: dict[str, list[int]] = {}
         for _ in range(args.rounds):
-            for side, loop in (("old", old_loop), ("new", run_episodes)):
+            for side, (play, played) in sides.items():
                 start = time.perf_counter()
-                results[side] = loop(model, config, seeds)
+                results[side] = play(model, played, seeds)
                 times[side].append(time.perf_counter() - start)
         steps = sum(results["new"])
-        old, new = (1000 * statistics.median(times[side]) / steps for side in ("old", "new"))
-        same = results["old"] == results["new"]
-        print(f"| {run_dir} | {steps} | {old:.3f} | {new:.3f} | {new / old:.3f} | {same} |")
+        per_k = {side: 1000 * statistics.median(times[side]) / steps for side in sides}
+        same = all(result == results["old"] for result in results.values())
+        old, new = per_k["old"], per_k["new"]
+        row = f"| {run_dir} | {steps} | {old:.3f} | {new:.3f} | {new / old:.3f} |"
+        if batched:
+            row += f" {per_k['batch']:.3f} | {per_k['batch'] / per_k['new']:.3f} |"
+        print(f"{row} {same} |")
     return 0
 
 

@@ -15,6 +15,8 @@ from collections.abc import Callable
 import torch as th
 from torch import nn
 
+from custom_policies.flat import ALIGNMENT
+
 ACTIVATION_BACKWARD: dict[str, Callable[[th.Tensor, th.Tensor], th.Tensor]] = {
     "relu": lambda grad, out: th.ops.aten.threshold_backward(grad, out, 0),  # ReluBackward0
     "tanh": th.ops.aten.tanh_backward,  # TanhBackward0
@@ -35,7 +37,9 @@ def dense_backward(
     ``grad`` may cover the first rows of that batch (DQN's batch of s, where s' went through the
     same pass): only those rows' inputs enter the products. Each gradient is written into the
     parameter's ``.grad`` in place (``out=``), with no temporary and no copy, so it stays a view of
-    a flat optimizer's buffer; the weight's as ``grad.t().mm(input)``, which is autograd's
+    a flat optimizer's buffer (one not aligned as a fresh tensor is gets the product computed fresh
+    and copied in: MKL rounds otherwise into it, :data:`~custom_policies.flat.ALIGNMENT`); the
+    weight's as ``grad.t().mm(input)``, which is autograd's
     ``(input.t().mm(grad)).t()`` bit for bit (the same sums over the batch, tested), laid out as
     the weight is.
 
@@ -56,8 +60,12 @@ def dense_backward(
             weight.grad = th.empty_like(weight)
         if bias.grad is None:
             bias.grad = th.empty_like(bias)
-        th.mm(grad.t(), layer_input, out=weight.grad)  # AddmmBackward0: mat1.t().mm(grad), .t()
-        th.sum(grad, 0, out=bias.grad)
+        if weight.grad.data_ptr() % ALIGNMENT == 0 and bias.grad.data_ptr() % ALIGNMENT == 0:
+            th.mm(grad.t(), layer_input, out=weight.grad)  # AddmmBackward0: mat1.t().mm(grad), .t()
+            th.sum(grad, 0, out=bias.grad)
+        else:  # the bits of a fresh (aligned) output, as autograd's
+            weight.grad.copy_(th.mm(grad.t(), layer_input))
+            bias.grad.copy_(th.sum(grad, 0))
         if index > 0 or input_grad:
             grad = grad.mm(weight)  # AddmmBackward0: grad.mm(mat2.t()), mat2 = weight.t()
         if index > 0:

@@ -15,6 +15,26 @@ from typing import Any
 
 import torch as th
 
+ALIGNMENT = 64
+"""Bytes at which each tensor's slice of a flat buffer starts: torch's CPU allocator aligns every
+tensor it allocates to 64, and MKL's matrix products round differently for an operand or output that
+is not aligned so. A weight whose slice started right after a 2-element bias (SB3's one optimizer
+over an actor's and a critic's parameters) gave other forward and backward bits than the same weight
+as its own tensor; with each slice aligned, the network computes what it computes unflattened."""
+
+
+def aligned_starts(tensors: Sequence[th.Tensor]) -> tuple[list[int], int]:
+    """Each tensor's start (in elements) in a flat buffer of them, each at :data:`ALIGNMENT` bytes
+    (0-dim step counts: one element each, side by side), and the buffer's size. The gaps hold zeros:
+    an element-wise update keeps them zero (a zero gradient and zero moments move nothing)."""
+    step = 1 if all(t.dim() == 0 for t in tensors) else max(1, ALIGNMENT // tensors[0].element_size())
+    starts, size = [], 0
+    for tensor in tensors:
+        size = -(-size // step) * step
+        starts.append(size)
+        size += tensor.numel()
+    return starts, size
+
 
 class FlatViews:
     """Flat buffers whose slices are a parameter group's parameters, gradients and state entries.
@@ -69,12 +89,15 @@ class FlatViews:
                 self._refused[key] = pointers
                 return None
         self._rebuilds[key] = self._rebuilds.get(key, 0) + 1
-        flat = {kind: th.cat([t.reshape(-1) for t in group]) for kind, group in kinds.items()}
+        flat = {}
         for kind, group in kinds.items():
-            views, start = [], 0
-            for tensor in group:
-                views.append(flat[kind][start : start + tensor.numel()].view_as(tensor))
-                start += tensor.numel()
+            starts, size = aligned_starts(group)
+            flat[kind] = buffer = group[0].new_zeros(size)
+            views = [
+                buffer[start : start + t.numel()].view_as(t) for t, start in zip(group, starts, strict=True)
+            ]
+            for view, tensor in zip(views, group, strict=True):
+                view.copy_(tensor)
             for param, view in zip(params, views, strict=True):
                 if kind == "param":
                     param.data = view
@@ -107,11 +130,11 @@ class FlatViews:
         # torch gives a gradient its parameter's dtype and device, and the parameters are views of
         # the buffers: the fresh gradients match the gradient buffer.
         buffer = flat["grad"]
-        th.cat([g.reshape(-1) for g in kinds["grad"]], out=buffer)
-        start = 0
-        for param in kinds["param"]:
-            param.grad = buffer[start : start + param.numel()].view_as(param)
-            start += param.numel()
+        starts, _ = aligned_starts(kinds["grad"])
+        for param, grad, start in zip(kinds["param"], kinds["grad"], starts, strict=True):
+            view = buffer[start : start + param.numel()].view_as(param)
+            view.copy_(grad)
+            param.grad = view
         return True
 
     def _kinds(self, params: list[th.Tensor], state: Any) -> dict[str, list[th.Tensor]]:

@@ -19,6 +19,13 @@ bit, tested) without that work:
 
 Anything else (another policy class or subclass that changes its prediction, a CNN, a dueling
 head) gets None, and its caller uses ``model.predict``.
+
+A batched forward rounds differently from a forward of one row (the matrix products sum in another
+order), so the greedy actions of a batch could differ from those of its rows one at a time where a
+row's two best actions are within rounding of each other. :func:`greedy_scores` gives the scores the
+greedy action is the argmax of, and :func:`sure_argmax` the rows where the batch's argmax is that of
+the row alone beyond doubt; a caller plays the other rows one at a time, and so batches greedy
+episodes without changing one action.
 """
 
 from __future__ import annotations
@@ -75,3 +82,48 @@ def greedy_actions(policy: BasePolicy) -> GreedyActions | None:
         if lean is not None:
             return lean.greedy
     return None
+
+
+SURE_GAP = 1e-4
+"""A row's argmax is sure where its best score leads the next by more than ``SURE_GAP * (1 + |best|)``:
+some hundred times the difference a batched float32 forward of these networks makes (a few units in
+the seventh digit), and far above the rounding between raw logits and their softmax."""
+
+
+def greedy_scores(policy: BasePolicy) -> GreedyActions | None:
+    """Observations (batch, ...) -> per-row scores (batch, actions) whose argmax is ``policy``'s greedy
+    action wherever it is sure (:func:`sure_argmax`): Q-values, mean quantiles, or an actor's raw
+    logits (the softmax of their normalised form keeps their order beyond rounding); for the float32
+    MLP policies :func:`greedy_actions` covers and any DQN policy keeping SB3's ``_predict`` over a
+    float32 Q-network on flat observations (a dueling head: Q = V + A - mean A); else None."""
+    if isinstance(policy, DQNPolicy) and _keeps(policy, DQNPolicy, "_predict", "forward"):
+        q_net = policy.q_net
+        if (
+            type(q_net.features_extractor) is FlattenExtractor
+            and getattr(q_net, "features_dtype", None) is None
+        ):
+            q_layers = dense_layers(q_net)
+            return partial(dense_values, q_layers) if q_layers is not None else q_net
+    if isinstance(policy, QRDQNPolicy) and _keeps(policy, QRDQNPolicy, "_predict", "forward"):
+        network = policy.quantile_net
+        layers = quantile_layers(network)
+        if layers is not None:
+            shape = (-1, network.n_quantiles, int(network.action_space.n))
+            return lambda obs: dense_values(layers, obs).view(shape).mean(dim=1)
+    if isinstance(policy, ActorCriticPolicy) and _keeps(
+        policy, ActorCriticPolicy, "_predict", "get_distribution", "extract_features"
+    ):
+        lean = LeanActorCritic.of(policy)
+        if lean is not None:
+            return lean.raw_logits
+    return None
+
+
+def sure_argmax(scores: th.Tensor) -> tuple[th.Tensor, list[int]]:
+    """The argmax of each row of ``scores`` and the rows where it is not sure (within
+    :data:`SURE_GAP` of a tie, or not finite): those a caller decides one row at a time."""
+    if scores.shape[1] < 2:
+        return scores.argmax(dim=1), []
+    top = scores.topk(2, dim=1).values
+    sure = (top[:, 0] - top[:, 1]) > SURE_GAP * (1 + top[:, 0].abs())  # NaN: not sure
+    return scores.argmax(dim=1), th.nonzero(~sure).flatten().tolist()

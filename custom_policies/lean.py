@@ -24,6 +24,7 @@ import torch as th
 from sb3_contrib.qrdqn.policies import QuantileNetwork
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.distributions import CategoricalDistribution
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.policies import BaseModel, BasePolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor, MlpExtractor, NatureCNN
 from stable_baselines3.dqn.policies import QNetwork
@@ -142,6 +143,23 @@ class UncheckedCategoricalDistribution(CategoricalDistribution):
         if type(distribution) is CategoricalDistribution:
             return cls(distribution.action_dim)
         return distribution
+
+
+NAN_ROLLOUT = "probability tensor contains either `inf`, `nan` or element < 0"  # torch.multinomial's words
+
+
+class RefusesNanRollouts(OnPolicyAlgorithm):
+    """Mixin for an on-policy algorithm whose policy draws its actions on the lean path
+    (:class:`~custom_policies.ppo.policies.LeanActorCritic`), which leaves out ``torch.multinomial``'s
+    per-draw check of the probabilities (two host syncs an env step). A rollout with a NaN or
+    infinite log-probability is refused once it is collected, with torch's own error: what SB3's
+    draw would have raised at the first such step, and what a trial's guard catches."""
+
+    def collect_rollouts(self, *args: Any, **kwargs: Any) -> bool:
+        collected = super().collect_rollouts(*args, **kwargs)
+        if not np.isfinite(self.rollout_buffer.log_probs).all():
+            raise RuntimeError(NAN_ROLLOUT)
+        return collected
 
 
 _flushing = 0  # flushed_denormals blocks open on this process's main thread

@@ -20,6 +20,10 @@ from harness.schema import check_algo_type, check_algo_value, check_shape
 from harness.yamlio import dump_yaml, parse_yaml, read_mapping
 
 EXPERIMENTS_DIR = Path(__file__).parent / "experiments"
+STATE_TEST_BATCH = 100
+"""``test.batch`` of a state experiment that sets none: its MLP's greedy actions are the same batched
+as one episode at a time (harness.episodes.greedy_predictor), so its 100 test episodes run side by
+side. A pixel experiment's default stays 1: a batched CNN may round a near-tie differently."""
 
 
 @dataclass(frozen=True)
@@ -79,6 +83,7 @@ class Experiment:
     test_episodes: int = 100
     # greedy episodes (test and evaluations) played at once, their observations batched into one
     # forward: a pixel network reads its weights once a step instead of once per episode
+    # (validate's default: STATE_TEST_BATCH for a state experiment, 1 for a pixel one)
     test_batch: int = 1
     paper_score: float | None = None
     group: str = "custom"
@@ -231,7 +236,7 @@ def validate(raw: Mapping[str, Any], source: str, name: str) -> Experiment:
         algo=algo,
         budget=_budget(raw["budget"]),
         test_episodes=(raw.get("test") or {}).get("episodes", 100),
-        test_batch=(raw.get("test") or {}).get("batch", 1),
+        test_batch=(raw.get("test") or {}).get("batch", 1 if env.pixels else STATE_TEST_BATCH),
         paper_score=raw.get("paper_score"),
         group=raw.get("group", "custom"),
         estimate_s=raw.get("estimate_s"),

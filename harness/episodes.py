@@ -13,7 +13,7 @@ from gymnasium.wrappers import RecordVideo
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
-from custom_policies.greedy import greedy_actions
+from custom_policies.greedy import greedy_actions, greedy_scores, sure_argmax
 from harness.config import Experiment
 from harness.envs import frame_stack, make_env
 
@@ -42,19 +42,39 @@ def _episode_env(config: Experiment, video_dir: Path | None) -> gym.Env[Any, Any
 
 
 def greedy_predictor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarray]:
-    """Observations (batch, ...) -> greedy actions (batch,): ``model.predict(obs, deterministic=True)``,
-    bit for bit; on :func:`~custom_policies.greedy.greedy_actions`'s short path where the policy has
-    one (SB3's DQN, QR-DQN, PPO and TRPO MLPs: a few times faster a call)."""
+    """Observations (batch, ...) -> greedy actions (batch,): ``model.predict(obs, deterministic=True)``
+    of each row alone, bit for bit; on :func:`~custom_policies.greedy.greedy_actions`'s short path
+    where the policy has one (SB3's DQN, QR-DQN, PPO and TRPO MLPs: a few times faster a call).
+
+    Where :func:`~custom_policies.greedy.greedy_scores` has the policy's scores, a batch takes one
+    forward pass, and only the rows whose argmax is not sure (:func:`~custom_policies.greedy.sure_argmax`,
+    near-ties) are decided again alone, so a batch's actions are those of its rows one at a time.
+    Elsewhere (a CNN) a batch is one ``predict``, which may round a near-tie differently.
+    """
     lean = greedy_actions(model.policy)
-    if lean is None:
-        return lambda obs: model.predict(obs, deterministic=True)[0]
     device = model.policy.device
 
-    def predict(obs: np.ndarray) -> np.ndarray:
+    def one(obs: np.ndarray) -> np.ndarray:
+        if lean is None:
+            return model.predict(obs, deterministic=True)[0]
         with th.inference_mode():
             return lean(th.as_tensor(obs, device=device)).cpu().numpy()
 
-    return predict
+    scores = greedy_scores(model.policy)
+    if scores is None:
+        return one
+
+    def batched(obs: np.ndarray) -> np.ndarray:
+        if len(obs) == 1:
+            return one(obs)
+        with th.inference_mode():
+            argmax, unsure = sure_argmax(scores(th.as_tensor(obs, device=device)))
+        actions = argmax.cpu().numpy()
+        for row in unsure:
+            actions[row] = one(obs[row : row + 1])[0]
+        return actions
+
+    return batched
 
 
 def run_episodes(
@@ -65,9 +85,10 @@ def run_episodes(
     ``test.batch`` episodes are played at once: each in its own environment exactly as alone (reset
     with its seed, its own frame stack), their observations stacked into one ``predict`` a step, and a
     finished episode's place taken by the next seed. The environments' frames are the same as one at
-    a time; the actions may differ only where batching changes the network's floating-point rounding
-    (with the default batch of 1, one episode at a time, nothing differs). The video, if asked for,
-    films the first seed's episode.
+    a time, and so are the actions of the MLP policies (:func:`greedy_predictor`: near-ties decided
+    row by row); a CNN's may differ where batching changes its floating-point rounding (with a batch
+    of 1, one episode at a time, nothing differs). The video, if asked for, films the first seed's
+    episode.
     """
     predict = greedy_predictor(model)
     pending = list(enumerate(seeds))[::-1]

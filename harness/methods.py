@@ -18,9 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import torch as th
-from sb3_contrib import TRPO
 from sb3_contrib.qrdqn.policies import QRDQNPolicy
-from stable_baselines3 import PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor, NatureCNN
@@ -30,7 +28,9 @@ from torch import nn
 from custom_policies import KeypointCNN, PaperCNN, PaperDQN, PaperPPO, SmallCNN
 from custom_policies.initializers import INIT_SCHEMES
 from custom_policies.optimizers import ChunkedRMSprop
+from custom_policies.ppo import LeanPPO
 from custom_policies.qrdqn import LeanQRDQN
+from custom_policies.trpo import LeanTRPO
 from harness.errors import HarnessError
 
 ACTIVATIONS: dict[str, type[nn.Module]] = {
@@ -280,7 +280,13 @@ METHODS: dict[str, Method] = {
         critic_value,
         actor_critic_defaults,
     ),
-    "sb3-ppo": Method(PPO, "MlpPolicy", "Stable-Baselines3 PPO", critic_value, actor_critic_defaults),
+    "sb3-ppo": Method(
+        LeanPPO,
+        "MlpPolicy",
+        "Stable-Baselines3 PPO (its update's gradients written out: SB3's bits)",
+        critic_value,
+        actor_critic_defaults,
+    ),
     "sb3-dqn": Method(
         PaperDQN,
         "PaperQPolicy",
@@ -298,7 +304,7 @@ METHODS: dict[str, Method] = {
         quantile_policy_defaults,
         explores=True,
     ),
-    "trpo": Method(TRPO, "MlpPolicy", "sb3-contrib TRPO", critic_value, actor_critic_defaults),
+    "trpo": Method(LeanTRPO, "MlpPolicy", "sb3-contrib TRPO", critic_value, actor_critic_defaults),
 }
 
 

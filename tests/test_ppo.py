@@ -186,12 +186,13 @@ def test_comparison_rows_train_through_the_same_commands(tmp_path, experiment, s
         assert epochs and all(e["value_loss"] for e in epochs)
 
 
-def test_nan_logits_stop_training_with_torchs_message():
-    """The lean rollout draws without multinomial's per-step check; PaperPPO.train refuses the
+@pytest.mark.parametrize("experiment", ["ppo", "ppo-sb3", "trpo-zoo"])
+def test_nan_logits_stop_training_with_torchs_message(experiment):
+    """The lean rollout draws without multinomial's per-step check; RefusesNanRollouts refuses the
     rollout instead, with the error a trial's guard already catches (harness.tune.CAUGHT)."""
     from harness.tune import CAUGHT
 
-    model = build("ppo", "algo.n_steps=64")
+    model = build(experiment, "algo.n_steps=64", "algo.batch_size=64")
     with th.no_grad():
         model.policy.action_net.weight.fill_(float("nan"))
     with pytest.raises(RuntimeError, match="probability tensor contains either `inf`, `nan`") as raised:

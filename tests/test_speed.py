@@ -381,7 +381,8 @@ def test_flat_adam_is_torchs_bit_for_bit_in_place_replaced_and_reloaded(amsgrad)
             ),
             600,
         ),
-        ("ppo-sb3", ("algo.n_steps=64", "algo.batch_size=32", "algo.n_epochs=3"), 256),
+        # SB3's own PPO.train (an entropy bonus: LeanPPO writes out the update without one, in place)
+        ("ppo-sb3", ("algo.n_steps=64", "algo.batch_size=32", "algo.n_epochs=3", "algo.ent_coef=0.01"), 256),
         ("trpo-zoo", ("algo.n_steps=64", "algo.batch_size=64", "algo.n_critic_updates=3"), 256),
     ],
 )
@@ -518,6 +519,35 @@ def test_optimizer_bookkeeping_without_dynamo_is_torchs():
     assert th.equal(ours.state[params[0]]["exp_avg"], torchs.state[twins[0]]["exp_avg"])
 
 
+def test_dense_backward_writes_autogradss_bits_into_gradient_views_at_any_offset():
+    """MKL's product rounds otherwise into an output not aligned as a fresh tensor: gradient views of
+    one flat buffer that start after a 1- or 2-element bias still get autograd's bits."""
+    from custom_policies.dense import dense_backward
+
+    generator = th.Generator().manual_seed(0)
+    layers = [th.nn.Linear(4, 64), th.nn.Linear(64, 64), th.nn.Linear(64, 1)]
+    obs = th.randn(400, 4, generator=generator)
+    grad = th.randn(400, 1, generator=generator)
+    out, inputs = obs, []
+    for index, layer in enumerate(layers):
+        inputs.append(out)
+        out = th.addmm(layer.bias, out, layer.weight.t())
+        out = th.tanh(out) if index < len(layers) - 1 else out
+    out.backward(grad)
+    autograds = [t.grad.clone() for layer in layers for t in (layer.weight, layer.bias)]
+    tensors = [t for layer in layers for t in (layer.weight, layer.bias)]
+    for offset in (0, 1, 2, 3):
+        buffer = th.zeros(offset + sum(t.numel() for t in tensors))
+        start = offset
+        for tensor in tensors:
+            tensor.grad = buffer[start : start + tensor.numel()].view_as(tensor)
+            start += tensor.numel()
+        with th.no_grad():
+            dense_backward(layers, grad, [t.detach() for t in inputs], "tanh")
+        assert all(th.equal(t.grad, g) for t, g in zip(tensors, autograds, strict=True)), offset
+        assert tensors[0].grad.untyped_storage().data_ptr() == buffer.untyped_storage().data_ptr()
+
+
 @pytest.mark.parametrize(
     "overrides", [(), ("policy.activation=relu",), ("policy.net_arch={pi: [8], vf: [32, 16, 8]}",)]
 )
@@ -538,6 +568,15 @@ def test_ppo_critics_written_out_gradients_are_autogradss_bit_for_bit(overrides)
         p.grad.fill_(7.0)  # overwritten, not accumulated
     loss = lean.value_loss_and_grad(obs, returns)
     assert th.equal(loss, expected.detach())
+    assert all(th.equal(p.grad, g) for p, g in zip(critic, autograds, strict=True))
+    # SB3's PPO: vf_coef * F.mse_loss(returns, values), the arguments the other way round
+    for p in critic:
+        p.grad = None
+    sb3s = th.nn.functional.mse_loss(returns, policy.predict_values(obs).flatten())
+    (0.3 * sb3s).backward()
+    unscaled, autograds = autograds, [p.grad.clone() for p in critic]
+    assert not any(th.equal(g, u) for g, u in zip(autograds, unscaled, strict=True))
+    assert th.equal(lean.value_loss_and_grad(obs, returns, scale=0.3), sb3s.detach())
     assert all(th.equal(p.grad, g) for p, g in zip(critic, autograds, strict=True))
 
 
@@ -591,8 +630,8 @@ EARLY = ("algo.learning_starts=100", "algo.train_freq=4", "algo.gradient_steps=1
 )
 def test_greedy_short_path_gives_predicts_actions_bit_for_bit(experiment, overrides, lean):
     """custom_policies.greedy: the test's and evaluations' actions equal ``model.predict``'s (SB3's
-    own path) on random observations, alone and batched, after some learning; the short path is
-    taken exactly for plain MLP policies."""
+    own path) on random observations one at a time, whether given alone or batched, after some
+    learning; the short path is taken exactly for plain MLP policies."""
     from custom_policies.greedy import greedy_actions
     from harness.episodes import greedy_predictor
 
@@ -608,10 +647,43 @@ def test_greedy_short_path_gives_predicts_actions_bit_for_bit(experiment, overri
     for rows in (1, 7, 256):
         observations = (rng.normal(size=(rows, 4)) * [1.0, 2.0, 0.1, 2.0]).astype(np.float32)
         ours = predict(observations)
-        sb3s, _ = BasePolicy.predict(model.policy, observations, deterministic=True)
+        sb3s = np.concatenate(
+            [BasePolicy.predict(model.policy, row[None], deterministic=True)[0] for row in observations]
+        )
         assert ours.shape == sb3s.shape == (rows,) and ours.dtype == sb3s.dtype
         assert np.array_equal(ours, sb3s)
     assert len(set(predict(observations).tolist())) == 2  # a real choice between the actions
+
+
+@pytest.mark.parametrize("experiment", ["ppo-sb3", "ddqn-initial", "dueling-initial", "qrdqn-zoo"])
+def test_batched_greedy_actions_decide_near_ties_one_row_at_a_time(experiment):
+    """A batch's rows whose two best scores are within rounding of a tie are flagged and decided
+    alone, so the batch gives each row's own greedy action; the other rows come from one forward."""
+    from custom_policies.greedy import greedy_scores, sure_argmax
+    from harness.episodes import greedy_predictor
+
+    model = build(experiment, "policy.net_arch=[32, 32]")
+    policy = model.policy
+    names = {"ppo-sb3": "action_net", "dueling-initial": "q_net.advantage_head", "qrdqn-zoo": "quantile_net"}
+    layer = policy.get_submodule(names.get(experiment, "q_net"))  # the actions' scores come from it
+    if not isinstance(layer, th.nn.Linear):
+        layer = [m for m in layer.modules() if isinstance(m, th.nn.Linear)][-1]
+    observations = (np.random.default_rng(3).normal(size=(300, 4)) * [1.0, 2.0, 0.1, 2.0]).astype(np.float32)
+    scores = greedy_scores(model.policy)
+    assert scores is not None
+    for near_ties in (False, True):
+        if near_ties:  # each action's score within about 1e-7 of the one before
+            with th.no_grad():  # the layer's rows are (quantile,) action
+                weight, bias = layer.weight.view(-1, 2, layer.in_features), layer.bias.view(-1, 2)
+                weight[:, 1] = weight[:, 0] * (1 + 1e-7)
+                bias[:, 1] = bias[:, 0]
+        one_at_a_time = np.concatenate(
+            [BasePolicy.predict(model.policy, row[None], deterministic=True)[0] for row in observations]
+        )
+        unsure = sure_argmax(scores(th.as_tensor(observations)))[1]
+        assert len(unsure) == len(observations) if near_ties else len(unsure) < len(observations) // 10
+        assert np.array_equal(greedy_predictor(model)(observations), one_at_a_time)
+    assert sure_argmax(th.tensor([[1.0, float("nan")], [2.0, 1.0]]))[1] == [0]
 
 
 def test_greedy_episodes_on_the_bare_env_score_as_sb3s_vecenv_and_predict():

@@ -20,7 +20,7 @@ from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
 
 from harness.build import build_model
-from harness.config import load_experiment
+from harness.config import STATE_TEST_BATCH, load_experiment
 from harness.envs import make_vec_env
 from harness.errors import HarnessError
 from harness.study import (
@@ -91,7 +91,7 @@ def test_every_study_file_parses_and_ddqn_starts_from_the_paper():
     params = first_choices(ppo) | {"rollout": "8x50"}
     trial_config = build_config(ppo_study, params)
     assert (trial_config.env.n_envs, trial_config.algo["n_steps"], trial_config.test_batch) == (8, 50, 10)
-    assert load_experiment("ppo").test_batch == 1  # the base row itself is left as it is
+    assert load_experiment("ppo").test_batch == STATE_TEST_BATCH  # the base row itself is left as it is
 
 
 @pytest.mark.parametrize(

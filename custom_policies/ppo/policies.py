@@ -176,18 +176,25 @@ class LeanActorCritic:
         return self._linear(self.value_net, self._run(self.critic, obs.float().flatten(1)))
 
     @th.no_grad()
-    def value_loss_and_grad(self, obs: th.Tensor, returns: th.Tensor) -> th.Tensor:
+    def value_loss_and_grad(self, obs: th.Tensor, returns: th.Tensor, scale: float = 1.0) -> th.Tensor:
         """``F.mse_loss(values(obs).flatten(), returns)``, with the critic's gradients of it written
         into its parameters' ``.grad`` (overwritten, not accumulated) as autograd computes them, bit
         for bit (:func:`~custom_policies.dense.dense_backward`, tested), but with no graph.
-        Needs :attr:`critic_activation`."""
+        Needs :attr:`critic_activation`.
+
+        :param scale: the loss's weight in the loss autograd would differentiate (SB3's ``vf_coef``
+            in ``policy_loss + vf_coef * value_loss``): the gradients are those of ``scale * loss``;
+            the loss returned is unscaled. ``F.mse_loss(returns, values)``, SB3's order of the
+            arguments, has the same value and gradient (tested)."""
         assert self.critic_activation is not None, "one kind of activation in the critic"
         inputs: list[th.Tensor] = []
         values = self._linear(
             self.value_net, self._run(self.critic, obs.float().flatten(1), inputs)
         ).flatten()
         loss = F.mse_loss(values, returns)
-        grad = th.ops.aten.mse_loss_backward(th.ones_like(loss), values, returns, 1)  # MseLossBackward0
+        grad = th.ops.aten.mse_loss_backward(
+            th.full_like(loss, scale), values, returns, 1
+        )  # MseLossBackward0
         layers = [linear for linear, _ in self.critic] + [self.value_net]
         dense_backward(layers, grad.view(-1, 1), inputs, self.critic_activation)  # flatten's ViewBackward0
         return loss
@@ -236,9 +243,13 @@ class LeanActorCritic:
         logits = raw - raw.logsumexp(dim=-1, keepdim=True)
         return logits.gather(-1, actions.long().unsqueeze(-1)).squeeze(-1)
 
+    def raw_logits(self, obs: th.Tensor) -> th.Tensor:
+        """The actor's logits before ``Categorical`` normalises them (the action net's output)."""
+        return self._linear(self.action_net, self._run(self.actor, obs.float().flatten(1)))
+
     def greedy(self, obs: th.Tensor) -> th.Tensor:
         """``_predict(obs, deterministic=True)``: the most probable action of each row, the actor alone."""
-        raw = self._linear(self.action_net, self._run(self.actor, obs.float().flatten(1)))
+        raw = self.raw_logits(obs)
         logits = raw - raw.logsumexp(dim=-1, keepdim=True)  # Categorical(logits=raw)
         return th.argmax(F.softmax(logits, dim=-1), dim=1).reshape((-1, *self.action_shape))
 
@@ -253,7 +264,7 @@ class LeanActorCritic:
         else:
             # torch.multinomial's own path for one draw a row, without its checks (two host syncs):
             # argmax of p / q, q ~ Exp(1) from the same generator. NaN logits, which its check would
-            # refuse, are refused once a rollout instead (PaperPPO.train).
+            # refuse, are refused once a rollout instead (custom_policies.lean.RefusesNanRollouts).
             rows = probs.reshape(-1, probs.shape[-1])
             noise = th.empty_like(rows).exponential_(1)
             actions = th.div(rows, noise, out=noise).argmax(-1, keepdim=True).T.reshape(probs.shape[:-1])

@@ -13,12 +13,13 @@ from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.policies import BasePolicy
 
 from custom_policies.flat import lean_step
+from custom_policies.lean import RefusesNanRollouts
 from custom_policies.optimizers import flat_counterpart
 from custom_policies.ppo.buffers import RewardToGoRolloutBuffer
 from custom_policies.ppo.policies import ActorPass, PaperActorCriticPolicy, clip_terms
 
 
-class PaperPPO(PPO):
+class PaperPPO(RefusesNanRollouts, PPO):
     """SB3's PPO with the paper's update: separate actor and critic steps, each with its own Adam.
 
     Per rollout ("epoch" in the paper): up to ``n_epochs`` full-batch actor iterations on -L_CLIP
@@ -117,8 +118,6 @@ class PaperPPO(PPO):
         clip_range = schedule(self._current_progress_remaining)
         data = next(self.rollout_buffer.get(batch_size=None))
         obs, old_log_prob = data.observations, data.old_log_prob
-        if not bool(th.isfinite(old_log_prob).all()):  # the check the lean rollout draw leaves out
-            raise RuntimeError("probability tensor contains either `inf`, `nan` or element < 0")
         actions = (
             data.actions.long().flatten() if isinstance(self.action_space, spaces.Discrete) else data.actions
         )
