@@ -58,30 +58,39 @@ def quantile_layers(network: nn.Module) -> list[nn.Linear] | None:
     return relu_layers(network.quantile_net)
 
 
-def greedy_actions(policy: BasePolicy) -> GreedyActions | None:
-    """``policy._predict(obs, deterministic=True)``'s arithmetic without module dispatch, or None
-    where ``policy`` is not one of the module docstring's (its caller then uses ``predict``)."""
+def _greedy_paths(policy: BasePolicy) -> tuple[GreedyActions | None, GreedyActions | None]:
+    """(:func:`greedy_actions`, :func:`greedy_scores`) of ``policy``: one dispatch for both."""
     if isinstance(policy, DQNPolicy) and _keeps(policy, DQNPolicy, "_predict", "forward"):
-        q_layers = dense_layers(policy.q_net)  # SB3's QNetwork or the harness's, plain dense ReLU
+        q_net = policy.q_net
+        q_layers = dense_layers(q_net)  # SB3's QNetwork or the harness's, plain dense ReLU
         if q_layers is not None:
-            return partial(dense_greedy_actions, q_layers)
+            return partial(dense_greedy_actions, q_layers), partial(dense_values, q_layers)
+        extractor, dtype = q_net.features_extractor, getattr(q_net, "features_dtype", None)  # SB3's: none
+        flat32 = type(extractor) is FlattenExtractor and dtype is None
+        return None, q_net if flat32 else None  # e.g. a dueling head: its own forward, batched
     if isinstance(policy, QRDQNPolicy) and _keeps(policy, QRDQNPolicy, "_predict", "forward"):
         network = policy.quantile_net
         layers = quantile_layers(network)
         if layers is not None:
             shape = (-1, network.n_quantiles, int(network.action_space.n))
 
-            def mean_quantile_argmax(obs: th.Tensor) -> th.Tensor:  # QuantileNetwork._predict
-                return dense_values(layers, obs).view(shape).mean(dim=1).argmax(dim=1).reshape(-1)
+            def mean_quantiles(obs: th.Tensor) -> th.Tensor:  # QuantileNetwork._predict's argmax
+                return dense_values(layers, obs).view(shape).mean(dim=1)
 
-            return mean_quantile_argmax
+            return (lambda obs: mean_quantiles(obs).argmax(dim=1).reshape(-1)), mean_quantiles
     if isinstance(policy, ActorCriticPolicy) and _keeps(
         policy, ActorCriticPolicy, "_predict", "get_distribution", "extract_features"
     ):
         lean = LeanActorCritic.of(policy)
         if lean is not None:
-            return lean.greedy
-    return None
+            return lean.greedy, lean.raw_logits
+    return None, None
+
+
+def greedy_actions(policy: BasePolicy) -> GreedyActions | None:
+    """``policy._predict(obs, deterministic=True)``'s arithmetic without module dispatch, or None
+    where ``policy`` is not one of the module docstring's (its caller then uses ``predict``)."""
+    return _greedy_paths(policy)[0]
 
 
 SURE_GAP = 1e-4
@@ -96,27 +105,7 @@ def greedy_scores(policy: BasePolicy) -> GreedyActions | None:
     logits (the softmax of their normalised form keeps their order beyond rounding); for the float32
     MLP policies :func:`greedy_actions` covers and any DQN policy keeping SB3's ``_predict`` over a
     float32 Q-network on flat observations (a dueling head: Q = V + A - mean A); else None."""
-    if isinstance(policy, DQNPolicy) and _keeps(policy, DQNPolicy, "_predict", "forward"):
-        q_net = policy.q_net
-        if (
-            type(q_net.features_extractor) is FlattenExtractor
-            and getattr(q_net, "features_dtype", None) is None
-        ):
-            q_layers = dense_layers(q_net)
-            return partial(dense_values, q_layers) if q_layers is not None else q_net
-    if isinstance(policy, QRDQNPolicy) and _keeps(policy, QRDQNPolicy, "_predict", "forward"):
-        network = policy.quantile_net
-        layers = quantile_layers(network)
-        if layers is not None:
-            shape = (-1, network.n_quantiles, int(network.action_space.n))
-            return lambda obs: dense_values(layers, obs).view(shape).mean(dim=1)
-    if isinstance(policy, ActorCriticPolicy) and _keeps(
-        policy, ActorCriticPolicy, "_predict", "get_distribution", "extract_features"
-    ):
-        lean = LeanActorCritic.of(policy)
-        if lean is not None:
-            return lean.raw_logits
-    return None
+    return _greedy_paths(policy)[1]
 
 
 def sure_argmax(scores: th.Tensor) -> tuple[th.Tensor, list[int]]:

@@ -46,6 +46,16 @@ OWN_CLASSES = {
 }
 
 
+def assert_learned_the_same(ours, theirs, start: dict[str, th.Tensor]) -> None:
+    """The same weights bit for bit, moved from ``start``, and the same episodes."""
+    mine, own = ours.policy.state_dict(), theirs.policy.state_dict()
+    assert mine.keys() == own.keys()
+    assert all(th.equal(mine[name], own[name]) for name in mine)
+    assert any(not th.equal(mine[name], start[name]) for name in mine)  # it did learn
+    episodes = [info["r"] for info in ours.ep_info_buffer]
+    assert len(episodes) > 10 and episodes == [info["r"] for info in theirs.ep_info_buffer]
+
+
 def own_class_model(experiment: str, *overrides: str):
     """The experiment as its algorithm's own class would run it: SB3's DQN or PPO, sb3-contrib's
     QRDQN or TRPO, their MlpPolicy, torch's Adam."""
@@ -75,12 +85,7 @@ def test_sb3_rows_learn_their_own_classes_weights_and_episodes_bit_for_bit(exper
     assert type(theirs.policy).__module__.startswith(("stable_baselines3", "sb3_contrib"))
     theirs.learn(STEPS)
     assert ours._n_updates == theirs._n_updates > 300
-    mine, own = ours.policy.state_dict(), theirs.policy.state_dict()
-    assert mine.keys() == own.keys()
-    assert all(th.equal(mine[name], own[name]) for name in mine)
-    assert any(not th.equal(mine[name], start[name]) for name in mine)  # it did learn
-    episodes = [info["r"] for info in ours.ep_info_buffer]
-    assert len(episodes) > 10 and episodes == [info["r"] for info in theirs.ep_info_buffer]
+    assert_learned_the_same(ours, theirs, start)
     observations = np.random.default_rng(0).normal(size=(64, 4)).astype(np.float32)
     short, _ = ours.policy.predict(observations)  # the lean policy's short path
     sb3s, _ = BasePolicy.predict(ours.policy, observations)  # SB3's own path, same weights
@@ -138,12 +143,7 @@ def test_on_policy_rows_learn_their_own_classes_weights_episodes_and_logs_bit_fo
     assert ours._n_updates == theirs._n_updates > 0
     if "algo.target_kl=0.002" in overrides:
         assert ours._n_updates < steps // ours.n_steps * ours.n_epochs  # the KL stop cut updates short
-    mine, own = ours.policy.state_dict(), theirs.policy.state_dict()
-    assert mine.keys() == own.keys()
-    assert all(th.equal(mine[name], own[name]) for name in mine)
-    assert any(not th.equal(mine[name], start[name]) for name in mine)  # it did learn
-    episodes = [info["r"] for info in ours.ep_info_buffer]
-    assert len(episodes) > 10 and episodes == [info["r"] for info in theirs.ep_info_buffer]
+    assert_learned_the_same(ours, theirs, start)
     recorded, expected = ours.logger.train, theirs.logger.train  # type: ignore[attr-defined]
     assert len(recorded) > 10 and recorded == expected
     # one flat buffer (FlatAdam), each parameter's slice aligned as a tensor of its own would be
