@@ -146,6 +146,7 @@ def test_on_policy_rows_learn_their_own_classes_weights_episodes_and_logs_bit_fo
     assert_learned_the_same(ours, theirs, start)
     recorded, expected = ours.logger.train, theirs.logger.train  # type: ignore[attr-defined]
     assert len(recorded) > 10 and recorded == expected
-    # one flat buffer (FlatAdam), each parameter's slice aligned as a tensor of its own would be
-    assert len({p.untyped_storage().data_ptr() for p in ours.policy.parameters()}) == 1
-    assert all(p.data_ptr() % ALIGNMENT == 0 for p in ours.policy.parameters())
+    if isinstance(ours, LeanPPO):  # (TRPO replaces the actor's tensors: FlatAdam runs torch's step)
+        # one flat buffer (FlatAdam), each slice aligned as a tensor of its own would be
+        assert len({p.untyped_storage().data_ptr() for p in ours.policy.parameters()}) == 1
+        assert all(p.data_ptr() % ALIGNMENT == 0 for p in ours.policy.parameters())
