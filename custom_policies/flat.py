@@ -49,7 +49,8 @@ class FlatViews:
 
     def __init__(self, names: Sequence[str]) -> None:
         self.names = tuple(names)
-        self._cache: dict[int, tuple[list[int], dict[str, th.Tensor]]] = {}
+        # per group: the tensors' addresses, the flat buffers, and the gradient views
+        self._cache: dict[int, tuple[list[int], dict[str, th.Tensor], list[th.Tensor]]] = {}
         self._refused: dict[int, list[int]] = {}  # the addresses for which of() said None
         self._rebuilds: dict[int, int] = {}  # rebuilds in a row per group
 
@@ -89,7 +90,8 @@ class FlatViews:
                 self._refused[key] = pointers
                 return None
         self._rebuilds[key] = self._rebuilds.get(key, 0) + 1
-        flat = {}
+        flat: dict[str, th.Tensor] = {}
+        grad_views: list[th.Tensor] = []
         for kind, group in kinds.items():
             starts, size = aligned_starts(group)
             flat[kind] = buffer = group[0].new_zeros(size)
@@ -103,18 +105,22 @@ class FlatViews:
                     param.data = view
                 elif kind == "grad":
                     param.grad = view
+                    grad_views.append(view)
                 else:
                     state[param][kind] = view
-        self._cache[key] = ([t.data_ptr() for t in chain(*self._kinds(params, state).values())], flat)
+        pointers = [t.data_ptr() for t in chain(*self._kinds(params, state).values())]
+        self._cache[key] = (pointers, flat, grad_views)
         return flat
 
     @staticmethod
     def _copy_fresh_gradients(
-        cached: tuple[list[int], dict[str, th.Tensor]], kinds: dict[str, list[th.Tensor]], pointers: list[int]
+        cached: tuple[list[int], dict[str, th.Tensor], list[th.Tensor]],
+        kinds: dict[str, list[th.Tensor]],
+        pointers: list[int],
     ) -> bool:
         """Where only the gradients are new tensors (parameters and state are still the views), copy
-        them into the flat gradient buffer, one ``cat`` call, make each parameter's gradient its
-        view again, and say True.
+        them into the flat gradient buffer (one copy a tensor, into the view of its aligned slice
+        the last rebuild made), make each parameter's gradient that view again, and say True.
 
         That is SB3's and sb3-contrib's loop: their ``zero_grad()`` sets every gradient to None, and
         the next backward allocates fresh ones. A copy is exact, so the update's bits stay torch's;
@@ -122,17 +128,14 @@ class FlatViews:
         a loop that then writes its gradients in place again is back on the address-only path.
         """
         count = len(kinds["param"])
-        old, flat = cached
+        old, _, grad_views = cached
         if len(old) != len(pointers) or old[:count] != pointers[:count]:
             return False
         if old[2 * count :] != pointers[2 * count :]:
             return False
         # torch gives a gradient its parameter's dtype and device, and the parameters are views of
-        # the buffers: the fresh gradients match the gradient buffer.
-        buffer = flat["grad"]
-        starts, _ = aligned_starts(kinds["grad"])
-        for param, grad, start in zip(kinds["param"], kinds["grad"], starts, strict=True):
-            view = buffer[start : start + param.numel()].view_as(param)
+        # the buffers: the fresh gradients match the gradient views the last rebuild made.
+        for param, grad, view in zip(kinds["param"], kinds["grad"], grad_views, strict=True):
             view.copy_(grad)
             param.grad = view
         return True

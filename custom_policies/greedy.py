@@ -58,8 +58,9 @@ def quantile_layers(network: nn.Module) -> list[nn.Linear] | None:
     return relu_layers(network.quantile_net)
 
 
-def _greedy_paths(policy: BasePolicy) -> tuple[GreedyActions | None, GreedyActions | None]:
-    """(:func:`greedy_actions`, :func:`greedy_scores`) of ``policy``: one dispatch for both."""
+def greedy_paths(policy: BasePolicy) -> tuple[GreedyActions | None, GreedyActions | None]:
+    """(:func:`greedy_actions`, :func:`greedy_scores`) of ``policy``: one dispatch for both, for a
+    caller that wants both."""
     if isinstance(policy, DQNPolicy) and _keeps(policy, DQNPolicy, "_predict", "forward"):
         q_net = policy.q_net
         q_layers = dense_layers(q_net)  # SB3's QNetwork or the harness's, plain dense ReLU
@@ -90,7 +91,7 @@ def _greedy_paths(policy: BasePolicy) -> tuple[GreedyActions | None, GreedyActio
 def greedy_actions(policy: BasePolicy) -> GreedyActions | None:
     """``policy._predict(obs, deterministic=True)``'s arithmetic without module dispatch, or None
     where ``policy`` is not one of the module docstring's (its caller then uses ``predict``)."""
-    return _greedy_paths(policy)[0]
+    return greedy_paths(policy)[0]
 
 
 SURE_GAP = 1e-4
@@ -105,7 +106,7 @@ def greedy_scores(policy: BasePolicy) -> GreedyActions | None:
     logits (the softmax of their normalised form keeps their order beyond rounding); for the float32
     MLP policies :func:`greedy_actions` covers and any DQN policy keeping SB3's ``_predict`` over a
     float32 Q-network on flat observations (a dueling head: Q = V + A - mean A); else None."""
-    return _greedy_paths(policy)[1]
+    return greedy_paths(policy)[1]
 
 
 def sure_argmax(scores: th.Tensor) -> tuple[th.Tensor, list[int]]:

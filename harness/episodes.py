@@ -13,7 +13,7 @@ from gymnasium.wrappers import RecordVideo
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
-from custom_policies.greedy import greedy_actions, greedy_scores, sure_argmax
+from custom_policies.greedy import greedy_paths, sure_argmax
 from harness.config import Experiment
 from harness.envs import frame_stack, make_env
 
@@ -51,7 +51,7 @@ def greedy_predictor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarray]
     near-ties) are decided again alone, so a batch's actions are those of its rows one at a time.
     Elsewhere (a CNN) a batch is one ``predict``, which may round a near-tie differently.
     """
-    lean = greedy_actions(model.policy)
+    lean, scores = greedy_paths(model.policy)
     device = model.policy.device
 
     def one(obs: np.ndarray) -> np.ndarray:
@@ -60,7 +60,6 @@ def greedy_predictor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarray]
         with th.inference_mode():
             return lean(th.as_tensor(obs, device=device)).cpu().numpy()
 
-    scores = greedy_scores(model.policy)
     if scores is None:
         return one
 

@@ -91,7 +91,8 @@ class LeanPPO(RefusesNanRollouts, PPO):
                 # -L_CLIP, SB3's policy_loss, its gradient written into the actor's .grad
                 policy_loss = lean.clip_loss_and_grad(actor, old_log_prob, advantages, clip_range)
                 pg_losses.append(policy_loss.item())
-                ratio = th.exp(actor.log_prob - old_log_prob)
+                log_ratio = actor.log_prob - old_log_prob
+                ratio = th.exp(log_ratio)
                 clip_fractions.append(th.mean((th.abs(ratio - 1) > clip_range).float()).item())
                 # F.mse_loss(returns, values), its gradient (of vf_coef * value_loss) into the critic's
                 value_loss = lean.value_loss_and_grad(obs, rollout_data.returns, self.vf_coef)
@@ -99,7 +100,6 @@ class LeanPPO(RefusesNanRollouts, PPO):
                 entropy_loss = -th.mean(categorical_entropy(actor))
                 entropy_losses.append(entropy_loss.item())
                 loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
-                log_ratio = actor.log_prob - old_log_prob
                 approx_kl_div = th.mean((th.exp(log_ratio) - 1) - log_ratio).cpu().numpy()
                 approx_kl_divs.append(approx_kl_div)
                 if self.target_kl is not None and approx_kl_div > 1.5 * self.target_kl:
