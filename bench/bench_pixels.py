@@ -3,12 +3,13 @@
 1. Frames/s of raw ``env.render()`` against the PixelObservation wrapper (render + crop +
    downsample + binarise), and the preprocessing alone as a share of render time (goal <= 10%).
 2. The paper CNN's batch-32 RMSprop gradient step (PaperDQN.train on real frames in its replay
-   buffer): plain fp32 (torch's RMSprop, contiguous layout, glibc's default allocator) against the
-   fast path (cnn-dqn's ``precision: auto``: bf16 autocast on the convolutions where the CPU has AMX
-   or AVX512-BF16, else fp32; channels_last, ChunkedRMSprop with its large
+   buffer): plain fp32 (the dense trunk, torch's RMSprop, contiguous layout, glibc's default
+   allocator) against the fast path (cnn-dqn.yaml's speed settings: the trunk computed near drawn
+   pixels only, ``policy.extractor_kwargs.background``; channels_last, ChunkedRMSprop with its large
    tensors fused into one compiled pass, kept heap). Each variant runs in its own spawned process,
-   since the allocator setting is process-wide. Also shown: fp32 with the fast path's layout,
-   optimizer and heap, to separate what bf16 adds where auto picks it, and the fast path with
+   since the allocator setting is process-wide. Also shown: the fast path with the dense trunk, to
+   separate what the background trunk adds; with ``precision: auto`` (bf16 autocast on the trunk
+   where the CPU has AMX or AVX512-BF16); with
    RMSprop in eager chunks, to separate what the fused pass adds, and the fast path with autograd's
    backward through the dense head too (the plain variant's), to separate what the written-out head
    adds (the products over s's rows only, the weight gradient written once in place). Goal: fast /
@@ -49,11 +50,16 @@ from harness.fast_render import Geometry, renderer
 from harness.pixels import CROP_TOP, FastPixelObservation, PixelObservation, binarise
 
 VARIANTS = {
-    "plain fp32": ["algo.precision=fp32", "algo.channels_last=false"],
-    "fp32, fast layout/optimizer/heap": ["algo.precision=fp32"],
-    "fast path": ["algo.precision=auto"],
-    "fast path, RMSprop in eager chunks": ["algo.precision=auto", "policy.optimizer_kwargs.fuse_large=false"],
-    "fast path, autograd's dense head": ["algo.precision=auto"],
+    "plain fp32": [
+        "algo.precision=fp32",
+        "algo.channels_last=false",
+        "policy.extractor_kwargs.background=null",
+    ],
+    "fast path": [],  # cnn-dqn.yaml's own speed settings
+    "fast path, dense trunk": ["policy.extractor_kwargs.background=null"],
+    "fast path, precision auto": ["algo.precision=auto"],
+    "fast path, RMSprop in eager chunks": ["policy.optimizer_kwargs.fuse_large=false"],
+    "fast path, autograd's dense head": [],
 }
 # Every variant updates with torch's element-wise kernels (HARNESS_NATIVE=0), as before the native
 # RMSprop pass: at --threads 2 ChunkedRMSprop leaves the large tensors to them anyway, and the
@@ -199,8 +205,10 @@ def cnn_section(steps: int, threads: int) -> None:
         print(f"paper CNN step, {variant}: {times[variant]:.3f} s (median of {steps})", flush=True)
     plain, fast = times["plain fp32"], times["fast path"]
     print(f"paper CNN step ratio fast / plain fp32: {fast / plain:.3f} (goal <= 0.15)")
-    same_path = times["fp32, fast layout/optimizer/heap"]
-    print(f"  precision auto alone: {fast / same_path:.3f} of fp32 on the same path")
+    dense_trunk = times["fast path, dense trunk"]
+    print(f"  the background trunk alone: {fast / dense_trunk:.3f} of the dense trunk on the same path")
+    auto = times["fast path, precision auto"]
+    print(f"  precision auto ({'bf16' if dtype else 'fp32'} here): {auto / fast:.3f} of the fast path's")
     chunked = times["fast path, RMSprop in eager chunks"]
     print(f"  the fused RMSprop pass alone: {fast / chunked:.3f} of the eager chunks on the same path")
     autograd = times["fast path, autograd's dense head"]

@@ -7,6 +7,8 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
+from custom_policies.background import background_trunk
+
 
 def output_shape(module: nn.Module, input_shape: tuple[int, ...]) -> tuple[int, ...]:
     """The shape of ``module``'s output for one input of ``input_shape`` (no batch axis)."""
@@ -21,11 +23,18 @@ class PaperCNN(BaseFeaturesExtractor):
     ``net_arch`` [512, 64] and its 2 outputs complete the paper's 134,063,554-parameter network.
     Each ReLU runs after its max-pool rather than before: max and ReLU commute (both are monotone),
     so outputs and gradients are the same, and the ReLU touches a quarter of the activations.
+
+    :param observation_space: channel-first ``(C, H, W)`` frames.
+    :param background: speed only: the value of every empty pixel (1.0 for the binarised frames,
+        white -> 1). Set, the trunk is computed at the cells near a drawn pixel only, with the
+        background's value elsewhere (:func:`custom_policies.background.background_trunk`): the same
+        function of the weights, values and gradients equal to fp32 rounding, a 20th of the work on
+        CartPole's frames. None: the dense ``nn.Sequential``.
     """
 
     mode_free = True  # its forward never reads self.training (custom_policies.lean)
 
-    def __init__(self, observation_space: spaces.Box) -> None:
+    def __init__(self, observation_space: spaces.Box, background: float | None = None) -> None:
         channels = observation_space.shape[0]
         cnn = nn.Sequential(
             nn.Conv2d(channels, 64, kernel_size=3, stride=1),
@@ -39,8 +48,12 @@ class PaperCNN(BaseFeaturesExtractor):
         (features_dim,) = output_shape(cnn, observation_space.shape)
         super().__init__(observation_space, features_dim)
         self.cnn = cnn
+        self.background = background
 
     def forward(self, observations: th.Tensor) -> th.Tensor:
+        if self.background is not None:
+            conv1, conv2 = self.cnn[0], self.cnn[3]
+            return background_trunk(observations, conv1, conv2, self.background)  # type: ignore[arg-type]
         return self.cnn(observations)
 
 

@@ -13,6 +13,9 @@ env:
   frame_stack: 1              # the paper fed one frame: no velocities
 policy:
   extractor: paper            # conv 64 3x3, maxpool 2, conv 128 3x3, maxpool 2, flatten (261,632)
+  extractor_kwargs:
+    background: 1.0           # speed only: the trunk computed near drawn pixels, white's value elsewhere
+                              # (the same function: values and gradients to fp32 rounding)
   net_arch: [512, 64]         # dense 512 ReLU, dense 64 ReLU, then 2 linear outputs
   activation: relu
   init: he_uniform            # the shared settings' Keras he_uniform weights, zero biases
@@ -35,7 +38,7 @@ algo:
   exploration_initial_eps: 1.0
   exploration_final_eps: 0.01
   exploration_decay: 0.999    # epsilon *= 0.999 per gradient step
-  precision: auto             # speed only: bf16 autocast where the CPU/GPU has it (AMX here), else fp32
+  precision: fp32             # the background trunk leaves bf16 autocast little to speed up (bench_pixels)
 budget:
   episodes: 100
   stop_score: 500
