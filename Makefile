@@ -11,7 +11,7 @@ INSTALL_LOCKED = $(PY) -m pip install -q -r $(LOCK) && $(PY) -m pip install -q -
 INSTALL_FREE = $(PY) -m pip install -q -e ".[$(EXTRAS)]"
 export SDL_VIDEODRIVER ?= dummy
 
-.PHONY: install lock test lint format postgres reproduce report tensorboard tune dashboard bench bench-extra bench-pixels clean
+.PHONY: install lock test lint format postgres reproduce report tensorboard tune dashboard bench bench-extra bench-pixels bench-seeds clean
 
 $(VENV)/.installed: pyproject.toml $(wildcard $(LOCK))
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -94,6 +94,10 @@ bench: install
 
 bench-pixels: install
 	$(PY) bench/bench_pixels.py
+
+# Issue 12's seeds bar, interleaved (about 90 min on 2 cores): not part of `make bench`.
+bench-seeds: install
+	$(PY) bench/bench_seeds.py --out $(or $(OUT),bench-seeds-out)
 
 clean:
 	rm -rf $(VENV) $(BENCH_EXTRA) .pytest_cache .ruff_cache
