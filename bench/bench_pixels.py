@@ -21,12 +21,15 @@
    Then the pixel agreement with pygame's frames over --states random states in the non-terminal
    box plus real trajectories, at downsample 2, 4 and 8, and where any mismatch falls: within one
    pixel of an edge of the pygame frame (full resolution) or elsewhere.
-5. The paper cnn-dqn's greedy test (pygame frames, an untrained network, --test-episodes held-out
+5. The share of the paper CNN's pool cells the background trunk computes (``cells``, printed before
+   section 2 too): on fast-renderer frames of 1,000 visited states, the white pixels and the dirty
+   cells of each pool.
+6. The paper cnn-dqn's greedy test (pygame frames, an untrained network, --test-episodes held-out
    seeds): test frames/s one episode at a time (test.batch: 1, a batch-1 forward a step) against
    cnn-dqn.yaml's test.batch, alternating over two rounds in this run, and that the scores agree.
 Run: make bench-pixels   (or .venv/bin/python bench/bench_pixels.py --steps 5 --threads 2)
-     one section: --only render (about a minute), --only preprocessing, --only cnn, --only agents,
-     --only test
+     one section: --only render (about a minute), --only preprocessing, --only cells (seconds),
+     --only cnn (with cells), --only agents, --only test
 """
 
 from __future__ import annotations
@@ -190,6 +193,21 @@ def preprocessing_section(frames: int) -> None:
     )
 
 
+def dirty_share(frames: int) -> None:
+    """The share of the paper CNN's second-pool cells that the background trunk computes (the rest
+    take the background's value), on fast-renderer 120x300 frames of visited states."""
+    from custom_policies.background import dirty_cells
+
+    observations = th.as_tensor(renderer(2, CROP_TOP, Geometry())(visited_states(frames))).float()
+    observations = observations.reshape(frames, 1, *observations.shape[-2:])
+    first, second = dirty_cells(observations, 1.0)
+    cells = [frames * 59 * 149, frames * 28 * 73]  # the two pools' cells on 120x300 frames
+    print(
+        f"background trunk on {frames} visited states' frames: {observations.mean():.1%} white pixels; "
+        f"dirty cells {len(first) / cells[0]:.1%} of pool 1's, {len(second) / cells[1]:.1%} of pool 2's"
+    )
+
+
 def cnn_section(steps: int, threads: int) -> None:
     """Section 2: the paper CNN's gradient step, plain fp32 against the fast path."""
     from custom_policies.precision import resolve_precision
@@ -219,6 +237,7 @@ def visited_states(count: int, seed: int = 0) -> np.ndarray:
     """CartPole states from random play (episodes restarted), float64 as the env keeps them."""
     env = gym.make("CartPole-v1")
     env.reset(seed=seed)
+    env.action_space.seed(seed)
     states = []
     while len(states) < count:
         states.append(np.array(env.unwrapped.state))
@@ -327,7 +346,7 @@ def render_section(frames: int, random_states: int, trajectory_states: int, chun
             )
 
 
-SECTIONS = ("preprocessing", "cnn", "agents", "render", "test")
+SECTIONS = ("preprocessing", "cells", "cnn", "agents", "render", "test")
 
 
 def test_section(episodes: int, threads: int) -> None:
@@ -377,6 +396,8 @@ def main() -> None:
 
     if "preprocessing" in run:
         preprocessing_section(args.frames)
+    if "cells" in run or "cnn" in run:
+        dirty_share(1000)
     if "cnn" in run:
         cnn_section(args.steps, args.threads)
     if "agents" in run:

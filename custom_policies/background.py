@@ -32,6 +32,13 @@ def _dirty_pool(mask: th.Tensor) -> th.Tensor:
     return F.max_pool2d(F.max_pool2d(mask, 3, 1), 2, 2)
 
 
+def dirty_cells(frames: th.Tensor, background: float) -> tuple[th.Tensor, th.Tensor]:
+    """(N, 3) indices (frame, row, column) of the first and of the second pool's cells whose
+    receptive field holds a pixel other than ``background``, in (B, C, H, W) ``frames``."""
+    pooled = _dirty_pool((frames != background).any(dim=1, keepdim=True).float())
+    return pooled[:, 0].nonzero(), _dirty_pool(pooled)[:, 0].nonzero()
+
+
 def _conv(rows: th.Tensor, conv: nn.Conv2d) -> th.Tensor:
     """conv 3x3 on (N, C * 9) patches in channel, row, column order (the weight's): (N, out)."""
     assert conv.bias is not None, "the paper's convolutions have biases"
@@ -65,11 +72,8 @@ def background_trunk(
     frames whose empty pixels equal ``background``, computed at the dirty cells only (module doc)."""
     frames = observations.float()
     batch = frames.shape[0]
-    dirty = (frames != background).any(dim=1, keepdim=True).float()
-    pooled = _dirty_pool(dirty)
-    first = pooled[:, 0].nonzero()  # (N, 3) frame, row, column of the pool 1 cells that see a drawn pixel
-    second = _dirty_pool(pooled)[:, 0].nonzero()  # and of the pool 2 cells
-    height, width = pooled.shape[2:]
+    first, second = dirty_cells(frames, background)
+    height, width = (frames.shape[2] - 2) // 2, (frames.shape[3] - 2) // 2  # pool 1's output
 
     pixels = frames.permute(0, 2, 3, 1)  # (B, H, W, C): a window's channel vectors are contiguous
     values = _conv_pool_relu(pixels[_windows(first)], conv1)
