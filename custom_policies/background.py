@@ -1,9 +1,9 @@
 """The paper CNN's trunk computed where the frame has something in it: the same function, a 20th of the work.
 
-A binarised CartPole frame is about 98% white. A convolution over a white patch gives the same value
-at every such position, and so do the max-pool and ReLU after it: of conv 128's 57 x 147 outputs,
-only about 4% see a non-white pixel (measured on fast-renderer frames of random states). So the
-trunk is computed as a constant background plus the positions near something drawn:
+A binarised CartPole frame is mostly white. A convolution over a white patch gives the same value
+at every such position, and so do the max-pool and ReLU after it: on frames of visited states, 5.2%
+of the second pool's cells see a non-white pixel (``bench/bench_pixels.py --only cells``). So the
+trunk is computed as a constant background plus the cells near something drawn:
 
 - each layer's background value is the layer applied to an all-background input (a 1-row matrix
   product), a function of the weights that autograd differentiates like any other;
