@@ -1,4 +1,4 @@
-"""The paper CNN's trunk computed where the frame has something in it: the same function, a 20th of the work.
+"""The paper CNN's trunk computed where the frame has something in it: the same function, at 5% of the cells.
 
 A binarised CartPole frame is mostly white. A convolution over a white patch gives the same value
 at every such position, and so do the max-pool and ReLU after it: on frames of visited states, 5.2%

@@ -28,7 +28,7 @@ class PaperCNN(BaseFeaturesExtractor):
     :param background: speed only: the value of every empty pixel (1.0 for the binarised frames,
         white -> 1). Set, the trunk is computed at the cells near a drawn pixel only, with the
         background's value elsewhere (:func:`custom_policies.background.background_trunk`): the same
-        function of the weights, values and gradients equal to fp32 rounding, a 20th of the work on
+        function of the weights, values and gradients equal to fp32 rounding, at about 5% of the cells on
         CartPole's frames. None: the dense ``nn.Sequential``.
     """
 
