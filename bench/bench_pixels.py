@@ -201,7 +201,10 @@ def dirty_share(frames: int) -> None:
     observations = th.as_tensor(renderer(2, CROP_TOP, Geometry())(visited_states(frames))).float()
     observations = observations.reshape(frames, 1, *observations.shape[-2:])
     first, second = dirty_cells(observations, 1.0)
-    cells = [frames * 59 * 149, frames * 28 * 73]  # the two pools' cells on 120x300 frames
+    sizes = [observations.shape[-2:]]
+    for _ in range(2):  # each pool's output: conv 3x3 unpadded, then max-pool 2
+        sizes.append(tuple((side - 2) // 2 for side in sizes[-1]))
+    cells = [frames * rows * columns for rows, columns in sizes[1:]]
     print(
         f"background trunk on {frames} visited states' frames: {observations.mean():.1%} white pixels; "
         f"dirty cells {len(first) / cells[0]:.1%} of pool 1's, {len(second) / cells[1]:.1%} of pool 2's"

@@ -14,7 +14,7 @@ once, so each side pays two such tails where one whole command pays one.
 Prints each command's wall time, both sums and their ratio, and whether every run both sides have
 (seeds 0-4) learned the same episodes (bench/same_episodes.py); writes ``walls.csv`` and each
 command's log to ``--out``.
-Run: .venv/bin/python bench/bench_seeds.py --out /tmp/seeds-bar   (about 75 min on 2 cores)
+Run: .venv/bin/python bench/bench_seeds.py --out /tmp/seeds-bar   (about 90 min on 2 cores)
 """
 
 from __future__ import annotations
@@ -32,7 +32,8 @@ import yaml
 from same_episodes import compare
 from worktree import BEFORE_SPEED_WORK, checkout
 
-MATRIX_GROUPS = ("paper", "comparison", "zoo", "tuned")
+from harness.reproduce import MATRIX_GROUPS
+
 # Half 1: about half of the baseline's five-seed training time (docs/seeds-2026-12-21's per-row
 # walls); the rest of each side's matrix is half 2, so a row added since lands there.
 HALF_1 = ("dqn-v2", "ddqn-tuned", "qrdqn-zoo", "qrdqn-tuned", "dqn-initial", "ddqn-initial", "ddqn-v2")
@@ -48,13 +49,15 @@ def state_matrix(tree: Path) -> list[str]:
     return names
 
 
-def run_half(tree: Path, names: list[str], seeds: int, out: Path, label: str) -> float:
-    """One reproduce command over ``names`` in ``tree``; its wall seconds (its log in ``out``)."""
+def run_half(tree: Path, names: list[str], seeds: int, out: Path, side: str, half: int) -> float:
+    """Half ``half`` (1 or 2) of ``side``'s matrix, ``names``, as one reproduce command in ``tree``:
+    its wall seconds. Runs go to ``out/SIDE/runs``, the report and log to ``out/SIDE-half-N``."""
+    label = f"{side}-half-{half}"
     command = [sys.executable, "-m", "harness.reproduce", "--seeds", str(seeds), "--pixel-seeds", "0"]
-    command += ["--jobs", "2", "--no-progress", "--runs-dir", str(out / label.split()[0] / "runs")]
-    command += ["--results-dir", str(out / label.replace(" ", "-") / "results"), "--only", *names]
+    command += ["--jobs", "2", "--no-progress", "--runs-dir", str(out / side / "runs")]
+    command += ["--results-dir", str(out / label / "results"), "--only", *names]
     env = {**os.environ, "PYTHONPATH": str(tree), "SDL_VIDEODRIVER": "dummy"}
-    log = out / f"{label.replace(' ', '-')}.log"
+    log = out / f"{label}.log"
     start = time.perf_counter()
     with log.open("w") as handle:
         done = subprocess.run(
@@ -63,7 +66,8 @@ def run_half(tree: Path, names: list[str], seeds: int, out: Path, label: str) ->
     wall = time.perf_counter() - start
     if done.returncode != 0:
         raise SystemExit(f"{label} failed (exit {done.returncode}); see {log}")
-    print(f"{label:<24} {len(names):2d} rows x {seeds:2d} seeds: {wall / 60:6.2f} min", flush=True)
+    name = f"{side} half-{half}"
+    print(f"{name:<24} {len(names):2d} rows x {seeds:2d} seeds: {wall / 60:6.2f} min", flush=True)
     return wall
 
 
@@ -89,8 +93,9 @@ def main() -> int:
             halves[side] = (first, [name for name in names if name not in first])
         walls: dict[str, list[float]] = {"baseline": [], "head": []}
         for side, half in (("baseline", 0), ("head", 0), ("head", 1), ("baseline", 1)):
-            label = f"{side} half-{half + 1}"
-            walls[side].append(run_half(trees[side], halves[side][half], seeds[side], args.out, label))
+            walls[side].append(
+                run_half(trees[side], halves[side][half], seeds[side], args.out, side, half + 1)
+            )
     with (args.out / "walls.csv").open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["side", "commit", "seeds", "half", "rows", "wall_s"])
