@@ -8,7 +8,12 @@
 - ddqn-initial's greedy ``predict`` alone, and right after a gradient step (the step's working set
   evicts the weights from cache);
 - ``import torch._dynamo`` in a fresh process: what torch's optimizers pay at their first
-  ``add_param_group`` (SB3's do; the harness's flat optimizers skip it), median of 3.
+  ``add_param_group`` (SB3's do; the harness's flat optimizers skip it), median of 3;
+- the gradient-norm clip of the zoo DQN's policy (dqn-zoo: [256, 256], its online and target
+  networks), torch's ``clip_grad_norm_(policy.parameters(), 10)`` as SB3 calls it against
+  ``custom_policies.flat.clip_grad_norm`` on a list made once;
+- qrdqn-zoo's loss at batch 64 and 10 quantiles: sb3-contrib's ``quantile_huber_loss`` and
+  autograd's ``backward`` against ``custom_policies.qrdqn.losses.quantile_huber_loss_and_grad``.
 Run: .venv/bin/python bench/bench_step_parts.py
 """
 
@@ -86,6 +91,41 @@ def main() -> None:
     )
     imports = [float(subprocess.check_output([sys.executable, "-c", probe], text=True)) for _ in range(3)]
     print(f"import torch._dynamo in a fresh process: {statistics.median(imports):.2f} s (median of 3)")
+    zoo_parts(args.calls)
+
+
+def zoo_parts(calls: int) -> None:
+    """The zoo rows' gradient clip and quantile loss, torch's and sb3-contrib's way and the harness's."""
+    from sb3_contrib.common.utils import quantile_huber_loss
+
+    from custom_policies.flat import clip_grad_norm
+    from custom_policies.qrdqn.losses import quantile_huber_loss_and_grad
+    from harness.build import build_model
+    from harness.config import load_experiment
+    from harness.envs import make_vec_env
+
+    config = load_experiment("dqn-zoo")
+    policy = build_model(config, make_vec_env(config, 0), 0).policy
+    parameters = list(policy.q_net.parameters())
+    for param in parameters:
+        param.grad = th.randn_like(param) * 1e-3  # under the norm of 10: no clipping, as mostly
+    listed = list(policy.parameters())
+    torchs = per_call(lambda: th.nn.utils.clip_grad_norm_(policy.parameters(), 10.0), calls)
+    ours = per_call(lambda: clip_grad_norm(listed, 10.0), calls)
+    print(f"clip_grad_norm_, dqn-zoo's policy: torch's {torchs:.1f} us, the harness's {ours:.1f} us")
+    generator = th.Generator().manual_seed(0)
+    current, target = th.randn(64, 10, generator=generator), th.randn(64, 10, generator=generator)
+
+    def sb3_contribs() -> None:
+        leaf = current.detach().requires_grad_()
+        loss = quantile_huber_loss(leaf, target, sum_over_quantiles=True)
+        loss.item()
+        loss.backward()
+
+    contribs = per_call(sb3_contribs, calls)
+    ours = per_call(lambda: quantile_huber_loss_and_grad(current, target)[0].item(), calls)
+    print(f"quantile Huber loss and gradient, 64 x 10: sb3-contrib + autograd {contribs:.1f} us, ", end="")
+    print(f"the harness's {ours:.1f} us")
 
 
 if __name__ == "__main__":

@@ -235,3 +235,38 @@ def lean_step(optimizer: th.optim.Optimizer) -> Callable[[], Any]:
             update()
 
     return step
+
+
+@th.no_grad()
+def clip_grad_norm(parameters: Sequence[th.Tensor], max_norm: float) -> th.Tensor:
+    """``torch.nn.utils.clip_grad_norm_(parameters, max_norm)`` (the 2-norm, list kernels) as a
+    training loop calls it at every gradient step, at less cost; the same kernels, so the same bits.
+
+    SB3's loops pass ``policy.parameters()``, a generator that walks the module tree at each call,
+    and torch then groups the gradients by device and dtype: for the zoo's 4-256-256-2 network some
+    0.2 ms a gradient step on this project's CPUs, a tenth of the step. Here the caller passes a list
+    it made once, and gradients on one device with one dtype (the harness's networks) go straight to
+    torch's calls: ``_foreach_norm``, the norm of their stack, the clamped coefficient and
+    ``_foreach_mul_``. Anything else is torch's own function.
+
+    :param parameters: the parameters, as a list (their gradients are read at each call).
+    :param max_norm: the largest total 2-norm of the gradients.
+    :return: the total norm before clipping, as torch's returns it.
+    """
+    grads = [p.grad for p in parameters if p.grad is not None]
+    first = grads[0] if grads else None
+    if (
+        first is None
+        or first.device.type not in ("cpu", "cuda")
+        or any(
+            type(g) is not th.Tensor
+            or g.layout != th.strided
+            or (g.device, g.dtype) != (first.device, first.dtype)
+            for g in grads
+        )
+    ):
+        return th.nn.utils.clip_grad_norm_(parameters, max_norm)
+    total_norm = th.linalg.vector_norm(th.stack(th._foreach_norm(grads, 2.0)), 2.0)
+    clip_coef = float(max_norm) / (total_norm + 1e-6)
+    th._foreach_mul_(grads, th.clamp(clip_coef, max=1.0))
+    return total_norm

@@ -25,19 +25,23 @@ from custom_policies.flat import FlatStep, FlatViews
 from custom_policies.native import torch_rmsprop
 
 
-def zero_safe_root(dtype: th.dtype, eps: float) -> float | None:
-    """The floor for sqrt(max(v, floor)) + eps to equal sqrt(v) + eps in ``dtype``, or None where
-    ``eps`` is too small for that: the dtype's smallest normal number, ``tiny``.
+def zero_safe_root(dtype: th.dtype, eps: float, scale: float = 1.0) -> float | None:
+    """The floor for sqrt(max(v, floor)) * scale + eps to equal sqrt(v) * scale + eps in ``dtype``,
+    or None where ``eps`` is too small for that: the dtype's smallest normal number, ``tiny``.
+
+    :param scale: what the root is multiplied by before eps is added (Adam divides it by
+        sqrt(1 - beta2**step), so it takes the reciprocal); 1 for RMSprop.
 
     torch's CPU square root is up to 24 times slower on zeros than on other values
     (bench/bench_step_parts.py), and dead ReLU units keep square averages of exactly 0. Taking the
     root of max(v, tiny) instead (2**-126 in float32) changes sqrt(v) only where v < tiny, to at
     most sqrt(tiny) (2**-63), and once eps is added that is gone: where sqrt(tiny) < eps *
     finfo.eps / 4, at most half of eps's unit in the last place (float32: eps above about 2**-38),
-    sqrt(v) + eps rounds to the same float. Tested bit for bit, flushed or not.
+    sqrt(v) + eps rounds to the same float. Tested bit for bit, flushed or not. With a scale the
+    bound is sqrt(tiny) * scale, with a margin for the rounding of the scaled root.
     """
     info = th.finfo(dtype)
-    return info.tiny if eps * info.eps / 4 > info.tiny**0.5 else None
+    return info.tiny if eps * info.eps / 4 > info.tiny**0.5 * scale * (1 + 2 * info.eps) else None
 
 
 class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step: see FlatStep
@@ -252,7 +256,9 @@ class FlatAdam(FlatStep, th.optim.Adam):  # type: ignore[misc]  # step: see Flat
     overhead is most of the update. Here parameters, gradients, both moments (and AMSGrad's
     maximum) and the step counts are slices of one buffer per kind (:class:`FlatViews`), and the
     update runs torch's single-tensor arithmetic once over each buffer: the same per-element
-    operations, so the same bits (tested). Options outside plain Adam/AMSGrad (weight decay,
+    operations, so the same bits (tested). The second moment's root is taken at the zero-safe floor
+    (:func:`zero_safe_root`): dead ReLU units keep it at exactly 0, where torch's CPU square root is
+    about 4 times slower on this project's AMD machines. Options outside plain Adam/AMSGrad (weight decay,
     maximize, capturable, differentiable, fused, complex parameters) run torch's own step.
     """
 
@@ -323,12 +329,14 @@ class FlatAdam(FlatStep, th.optim.Adam):  # type: ignore[misc]  # step: see Flat
         bias_correction2 = 1 - beta2**step
         step_size = group["lr"] / bias_correction1
         bias_correction2_sqrt = bias_correction2**0.5
+        second = exp_avg_sq
         if group["amsgrad"]:
-            maximum = flat["max_exp_avg_sq"]
-            th.maximum(maximum, exp_avg_sq, out=maximum)
-            denom = (maximum.sqrt() / bias_correction2_sqrt).add_(group["eps"])
-        else:
-            denom = (exp_avg_sq.sqrt() / bias_correction2_sqrt).add_(group["eps"])
+            second = flat["max_exp_avg_sq"]
+            th.maximum(second, exp_avg_sq, out=second)
+        # torch's root of the second moment, at the zero-safe floor where that gives the same bits
+        floor = zero_safe_root(second.dtype, group["eps"], 1 / bias_correction2_sqrt)
+        root = second.sqrt() if floor is None else th.clamp_min(second, floor).sqrt_()
+        denom = (root / bias_correction2_sqrt).add_(group["eps"])
         param.addcdiv_(exp_avg, denom, value=-step_size)
 
 

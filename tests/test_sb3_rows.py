@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 import torch as th
 from sb3_contrib import QRDQN, TRPO
+from sb3_contrib.common.utils import quantile_huber_loss
 from stable_baselines3 import DQN, PPO
 from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
@@ -25,6 +26,7 @@ from custom_policies.flat import ALIGNMENT
 from custom_policies.flushing import FlushingDQN, FlushingQRDQN
 from custom_policies.ppo import LeanPPO
 from custom_policies.qrdqn import LeanQRDQN
+from custom_policies.qrdqn.losses import quantile_huber_loss_and_grad
 from custom_policies.trpo import LeanTRPO
 from harness.build import algo_kwargs, policy_kwargs
 from harness.config import load_experiment
@@ -100,6 +102,24 @@ def test_a_quantile_network_the_lean_step_does_not_cover_takes_sb3_contribs_trai
     theirs.learn(400)
     mine, own = ours.policy.state_dict(), theirs.policy.state_dict()
     assert all(th.equal(mine[name], own[name]) for name in mine)
+
+
+@pytest.mark.parametrize("n_quantiles", [10, 25, 200])
+def test_the_quantile_huber_loss_and_its_gradient_are_sb3_contribs_and_autograds_bit_for_bit(n_quantiles):
+    """LeanQRDQN's loss and gradient without autograd: the same bits as sb3-contrib's
+    quantile_huber_loss and its backward, with pairwise differences of exactly 0 and exactly 1 (where
+    the Huber loss changes branch) and both branches well represented."""
+    generator = th.Generator().manual_seed(n_quantiles)
+    for scale in (0.3, 3.0):
+        current = th.randn(64, n_quantiles, generator=generator) * scale
+        target = th.randn(64, n_quantiles, generator=generator) * 2
+        target[:, :2], target[:, 2] = current[:, :2], current[:, 2] + 1.0
+        leaf = current.clone().requires_grad_()
+        loss = quantile_huber_loss(leaf, target, sum_over_quantiles=True)
+        loss.backward()
+        ours, grad = quantile_huber_loss_and_grad(current, target)
+        assert leaf.grad is not None and grad.shape == leaf.grad.shape
+        assert th.equal(ours, loss.detach()) and th.equal(grad, leaf.grad)
 
 
 class Recording(Logger):

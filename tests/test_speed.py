@@ -18,9 +18,9 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
 from custom_policies.dqn.buffers import LeanReplayBuffer
-from custom_policies.flat import FlatViews
+from custom_policies.flat import FlatViews, clip_grad_norm
 from custom_policies.lean import FlushesDenormals, flushed_denormals, mode_matters
-from custom_policies.optimizers import ChunkedRMSprop, FlatAdam
+from custom_policies.optimizers import ChunkedRMSprop, FlatAdam, zero_safe_root
 from custom_policies.ppo.policies import LeanActorCritic
 from harness.config import load_experiment
 from harness.errors import HarnessError
@@ -339,32 +339,70 @@ def test_lean_actor_critic_forward_is_sb3s_bit_for_bit(experiment):
 
 
 @pytest.mark.parametrize("amsgrad", [False, True])
-def test_flat_adam_is_torchs_bit_for_bit_in_place_replaced_and_reloaded(amsgrad):
+@pytest.mark.parametrize(
+    "eps, betas, flush",
+    [
+        (1e-7, (0.9, 0.999), False),
+        (1e-8, (0.9, 0.9999), True),  # torch's default eps, a slow second moment, denormals flushed
+        (1e-30, (0.9, 0.999), False),  # too small for the zero-safe root: torch's plain sqrt
+    ],
+)
+def test_flat_adam_is_torchs_bit_for_bit_in_place_replaced_and_reloaded(amsgrad, eps, betas, flush):
     """FlatAdam equals torch's Adam exactly: gradients written in place (the flat path), gradients
-    replaced by new tensors (the views rebuilt), a state dict loaded from torch's optimizer."""
+    replaced by new tensors (the views rebuilt), a state dict loaded from torch's optimizer; with
+    dead units (second moments of exactly 0, whose root FlatAdam takes at the zero-safe floor) and
+    gradients whose squares underflow, denormals flushed or not."""
     generator = th.Generator().manual_seed(0)
     shapes = [(64, 4), (64,), (64, 64), (64,), (2, 64), (2,)]
     starts = [th.randn(*s, generator=generator) for s in shapes]
+    starts[2][20:30] = 0  # where the gradients are tiny: each update shows in full
     ours = [th.nn.Parameter(t.clone()) for t in starts]
     torchs = [th.nn.Parameter(t.clone()) for t in starts]
-    kwargs = {"lr": 3e-4, "eps": 1e-7, "amsgrad": amsgrad}
+    kwargs = {"lr": 3e-4, "eps": eps, "betas": betas, "amsgrad": amsgrad}
     flat, reference = FlatAdam(ours, **kwargs), th.optim.Adam(torchs, **kwargs)
-    for step in range(30):
-        grads = [th.randn(*s, generator=generator) * (0.1 if step % 7 else 3.0) for s in shapes]
-        for params, optimizer in ((ours, flat), (torchs, reference)):
-            for param, grad in zip(params, grads, strict=True):
-                if param.grad is None or step % 10 == 5:  # a fresh gradient tensor now and then
-                    param.grad = grad.clone()
-                else:
-                    param.grad.copy_(grad)
-            optimizer.step()
-        if step == 17:
-            flat.load_state_dict(reference.state_dict())
+    with flushed_denormals(flush):
+        for step in range(30):
+            grads = [th.randn(*s, generator=generator) * (0.1 if step % 7 else 3.0) for s in shapes]
+            grads[2][:20] = 0  # dead units: their second moments stay exactly 0
+            grads[2][20:30] *= 1e-21  # squares below float32's smallest normal
+            for params, optimizer in ((ours, flat), (torchs, reference)):
+                for param, grad in zip(params, grads, strict=True):
+                    if param.grad is None or step % 10 == 5:  # a fresh gradient tensor now and then
+                        param.grad = grad.clone()
+                    else:
+                        param.grad.copy_(grad)
+                optimizer.step()
+            if step == 17:
+                flat.load_state_dict(reference.state_dict())
     assert len({p.untyped_storage().data_ptr() for p in ours}) == 1  # one flat buffer
     for ours_param, torchs_param in zip(ours, torchs, strict=True):
         assert th.equal(ours_param, torchs_param)
         for name, value in reference.state[torchs_param].items():
             assert th.equal(flat.state[ours_param][name], value), name
+    assert (flat.state[ours[2]]["exp_avg_sq"][:20] == 0).all()
+    assert (zero_safe_root(th.float32, eps, 1 / (1 - betas[1]) ** 0.5) is None) == (eps < 1e-20)  # the path
+
+
+@pytest.mark.parametrize("scale", [0.01, 100.0])  # clipping off, clipping on
+def test_clip_grad_norm_is_torchs_bit_for_bit(scale):
+    """custom_policies.flat.clip_grad_norm gives torch's clip_grad_norm_'s norm and gradients exactly,
+    with a parameter without gradient; gradients of mixed dtypes take torch's own function."""
+    generator = th.Generator().manual_seed(3)
+    shapes = [(256, 4), (256,), (256, 256), (256,), (2, 256), (2,)]
+    twins = [[th.nn.Parameter(th.randn(*s, generator=generator)) for s in shapes] for _ in range(2)]
+    for index, shape in enumerate(shapes):
+        grad = th.randn(*shape, generator=generator) * scale
+        for params in twins:
+            params[index].grad = None if index == 3 else grad.clone()
+    ours, torchs = clip_grad_norm(twins[0], 10.0), th.nn.utils.clip_grad_norm_(twins[1], 10.0)
+    assert th.equal(ours, torchs) and (float(ours) > 10.0) == (scale > 1)
+    for mine, theirs in zip(*twins, strict=True):
+        assert (mine.grad is None and theirs.grad is None) or th.equal(mine.grad, theirs.grad)
+    mixed = [th.nn.Parameter(th.ones(3)), th.nn.Parameter(th.ones(3, dtype=th.float64))]
+    for param in mixed:
+        param.grad = th.full_like(param, 10.0)
+    assert float(clip_grad_norm(mixed, 1.0)) == pytest.approx(600**0.5)
+    assert float(th.linalg.vector_norm(mixed[1].grad)) == pytest.approx(1.0 / 2**0.5, rel=1e-5)
 
 
 @pytest.mark.parametrize(

@@ -6,7 +6,9 @@ from typing import Any
 
 import numpy as np
 import torch as th
+from gymnasium import spaces
 from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -43,3 +45,16 @@ class LeanReplayBuffer(ReplayBuffer):
             rows(self.rewards).reshape(-1, 1),
         )
         return ReplayBufferSamples(*map(self.to_torch, data))
+
+
+def lean_buffer_class(algorithm: OffPolicyAlgorithm) -> type[ReplayBuffer] | None:
+    """The replay buffer class for ``algorithm``'s ``_setup_model``: :class:`LeanReplayBuffer` where
+    SB3 would build its plain ``ReplayBuffer`` (no class given, one-step returns, no dict
+    observations), else the class it was given (None: SB3 picks its own)."""
+    if (
+        algorithm.replay_buffer_class is None
+        and algorithm.n_steps == 1
+        and not isinstance(algorithm.observation_space, spaces.Dict)
+    ):
+        return LeanReplayBuffer
+    return algorithm.replay_buffer_class

@@ -7,7 +7,6 @@ from typing import Any, ClassVar, Literal, get_args
 import numpy as np
 import torch as th
 import torch.nn.functional as F
-from gymnasium import spaces
 from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.policies import BasePolicy
@@ -16,11 +15,11 @@ from stable_baselines3.common.utils import polyak_update
 from torch import nn
 
 from custom_policies.compiled import CompiledStep
-from custom_policies.dqn.buffers import LeanReplayBuffer
+from custom_policies.dqn.buffers import lean_buffer_class
 from custom_policies.dqn.dense_step import DenseGradient
 from custom_policies.dqn.losses import LOSSES, Loss, keras_accuracy, loss_and_grad, td_targets
 from custom_policies.dqn.policies import PaperQNetwork, PaperQPolicy, dense_layers
-from custom_policies.flat import lean_step
+from custom_policies.flat import clip_grad_norm, lean_step
 from custom_policies.flushing import FlushingDQN
 from custom_policies.metrics import ReportsStepMetrics, RunningMeans
 from custom_policies.optimizers import compilable_step, flat_counterpart
@@ -113,12 +112,7 @@ class PaperDQN(ReportsStepMetrics, FlushingDQN):
         self.policy_kwargs["features_dtype"] = resolve_precision(self.precision, self.device)
         optimizer_class = self.policy_kwargs.get("optimizer_class", th.optim.Adam)  # SB3's default
         self.policy_kwargs["optimizer_class"] = flat_counterpart(optimizer_class)
-        if (
-            self.replay_buffer_class is None
-            and self.n_steps == 1
-            and not isinstance(self.observation_space, spaces.Dict)
-        ):
-            self.replay_buffer_class = LeanReplayBuffer  # what SB3 would pick (ReplayBuffer), minus a copy
+        self.replay_buffer_class = lean_buffer_class(self)  # SB3's ReplayBuffer's samples, minus a copy
         super()._setup_model()
         self.step_metrics = RunningMeans()
         self.exploration_rate = self._scheduled_exploration_rate()
@@ -337,6 +331,7 @@ class PaperDQN(ReportsStepMetrics, FlushingDQN):
         self._update_learning_rate(self.policy.optimizer)
         loss_step, optimizer_step = self._step_functions()
         dense = self._dense_gradient()
+        parameters = list(self.policy.parameters())  # once: clip_grad_norm reads their gradients
         losses, accuracies = [], []
         for _ in range(gradient_steps):
             assert self.replay_buffer is not None, "train() runs after _setup_model"
@@ -351,7 +346,7 @@ class PaperDQN(ReportsStepMetrics, FlushingDQN):
                 self.policy.optimizer.zero_grad(set_to_none=False)
                 loss.backward()
             if self.max_grad_norm is not None:
-                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+                clip_grad_norm(parameters, self.max_grad_norm)
             optimizer_step()
             losses.append(loss.item())
             accuracies.append(accuracy.item())

@@ -22,7 +22,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.utils import explained_variance
 
-from custom_policies.flat import lean_step
+from custom_policies.flat import clip_grad_norm, lean_step
 from custom_policies.lean import RefusesNanRollouts
 from custom_policies.ppo.policies import ActorPass, LeanActorCritic, PaperActorCriticPolicy
 
@@ -75,6 +75,7 @@ class LeanPPO(RefusesNanRollouts, PPO):
         self._update_learning_rate(self.policy.optimizer)
         clip_range = self.clip_range(self._current_progress_remaining)  # type: ignore[operator]
         step = lean_step(self.policy.optimizer)
+        parameters = list(self.policy.parameters())  # once: clip_grad_norm reads their gradients
         entropy_losses: list[float] = []
         pg_losses: list[float] = []
         value_losses: list[float] = []
@@ -106,7 +107,7 @@ class LeanPPO(RefusesNanRollouts, PPO):
                     continue_training = False
                     break
                 # SB3's zero_grad() and loss.backward(): every parameter's .grad was just overwritten
-                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+                clip_grad_norm(parameters, self.max_grad_norm)
                 step()
             self._n_updates += 1
             if not continue_training:

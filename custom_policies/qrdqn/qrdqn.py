@@ -5,8 +5,9 @@ forward passes of s and s' as module calls, the quantile Huber loss, and autogra
 both. For the zoo's 4-256-256-2 network at batch 64 the graph and engine cost about as much as the
 arithmetic. :class:`LeanQRDQN` computes the same step with the calls autograd itself makes: the
 network's forward passes with F.linear's own ``addmm`` (:func:`~custom_policies.dqn.policies.dense_values`),
-the loss and its gradient with respect to the quantiles through autograd (sb3-contrib's own
-``quantile_huber_loss``, from a leaf), and the network's backward written out
+the loss and its gradient with respect to the quantiles as sb3-contrib's ``quantile_huber_loss`` and
+autograd's backward of it compute them (:mod:`custom_policies.qrdqn.losses`), and the network's
+backward written out
 (:func:`~custom_policies.dense.dense_backward`, autograd's kernels in autograd's order). The weights
 after training are sb3-contrib's bit for bit (tested); a network this does not cover (another
 extractor or activation, a subclass) takes sb3-contrib's own ``train``.
@@ -20,15 +21,16 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 from sb3_contrib import QRDQN
-from sb3_contrib.common.utils import quantile_huber_loss
 from stable_baselines3.common.policies import BasePolicy
 from torch import nn
 
 from custom_policies.dense import dense_backward
+from custom_policies.dqn.buffers import lean_buffer_class
 from custom_policies.dqn.policies import dense_values
-from custom_policies.flat import lean_step
+from custom_policies.flat import clip_grad_norm, lean_step
 from custom_policies.flushing import FlushingQRDQN
 from custom_policies.greedy import quantile_layers
+from custom_policies.qrdqn.losses import quantile_huber_loss_and_grad
 from custom_policies.qrdqn.policies import LeanQRDQNPolicy
 
 
@@ -47,6 +49,10 @@ class LeanQRDQN(FlushingQRDQN):
     }
 
     _layers: tuple[list[nn.Linear], list[nn.Linear]] | Literal[False] | None = False  # False: not decided
+
+    def _setup_model(self) -> None:
+        self.replay_buffer_class = lean_buffer_class(self)  # SB3's ReplayBuffer's samples, minus a copy
+        super()._setup_model()
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_layers"]
@@ -67,6 +73,7 @@ class LeanQRDQN(FlushingQRDQN):
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
         optimizer_step = lean_step(self.policy.optimizer)
+        parameters = list(self.policy.parameters())  # once: clip_grad_norm reads their gradients
         assert isinstance(self.action_space, spaces.Discrete), "QR-DQN acts in a discrete space"
         shape = (-1, self.n_quantiles, int(self.action_space.n))  # QuantileNetwork.forward's view
         losses = []
@@ -82,19 +89,19 @@ class LeanQRDQN(FlushingQRDQN):
                 target_quantiles = replay_data.rewards + (1 - replay_data.dones) * discounts * next_quantiles
                 inputs: list[th.Tensor] = []
                 outputs = dense_values(online, replay_data.observations, inputs)
-            # From here autograd runs the loss alone: its gradient reaches this leaf, not the network.
-            current_quantiles = outputs.view(shape).detach().requires_grad_()
-            actions = replay_data.actions[..., None].long().expand(batch_size, self.n_quantiles, 1)
-            chosen = th.gather(current_quantiles, dim=2, index=actions).squeeze(dim=2)
-            loss = quantile_huber_loss(chosen, target_quantiles, sum_over_quantiles=True)
-            losses.append(loss.item())
-            loss.backward()
-            assert current_quantiles.grad is not None
-            # The network's backward as autograd's ViewBackward0 and AddmmBackward0s run it, in place.
-            with th.no_grad():
-                dense_backward(online, current_quantiles.grad.view(len(outputs), -1), inputs, "relu")
+                current_quantiles = outputs.view(shape)
+                actions = replay_data.actions[..., None].long().expand(batch_size, self.n_quantiles, 1)
+                chosen = th.gather(current_quantiles, dim=2, index=actions).squeeze(dim=2)
+                # sb3-contrib's quantile_huber_loss(chosen, target_quantiles, sum_over_quantiles=True)
+                # and the gradient autograd's backward gives it, without autograd
+                loss, chosen_grad = quantile_huber_loss_and_grad(chosen, target_quantiles)
+                losses.append(loss.item())
+                # GatherBackward0, then the network's backward as autograd's ViewBackward0 and
+                # AddmmBackward0s run it, in place
+                grad = th.zeros_like(current_quantiles).scatter_add_(2, actions, chosen_grad.unsqueeze(2))
+                dense_backward(online, grad.view(len(outputs), -1), inputs, "relu")
             if self.max_grad_norm is not None:
-                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+                clip_grad_norm(parameters, self.max_grad_norm)
             optimizer_step()
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
