@@ -9,6 +9,8 @@
   evicts the weights from cache);
 - ``import torch._dynamo`` in a fresh process: what torch's optimizers pay at their first
   ``add_param_group`` (SB3's do; the harness's flat optimizers skip it), median of 3;
+- the root's cost against the share of exact zeros in one contiguous run (dead units' rows), plain
+  and at the floor: where FlatAdam switches (``FlatAdam.floor_share``);
 - the gradient-norm clip of the zoo DQN's policy (dqn-zoo: [256, 256], its online and target
   networks), torch's ``clip_grad_norm_(policy.parameters(), 10)`` as SB3 calls it against
   ``custom_policies.flat.clip_grad_norm`` on a list made once;
@@ -91,7 +93,22 @@ def main() -> None:
     )
     imports = [float(subprocess.check_output([sys.executable, "-c", probe], text=True)) for _ in range(3)]
     print(f"import torch._dynamo in a fresh process: {statistics.median(imports):.2f} s (median of 3)")
+    root_costs(args.calls)
     zoo_parts(args.calls)
+
+
+def root_costs(calls: int) -> None:
+    """sqrt over 150,466 values of which a share, in one run, are exact zeros: plain and floored."""
+    n, tiny = 150_466, th.finfo(th.float32).tiny
+    out = th.empty(n)
+    print("sqrt by share of zeros (one run of them):", end="")
+    for share in (0.0, 0.005, 0.01, 0.02, 0.04, 0.08):
+        values = th.rand(n) + 0.1
+        values[: int(share * n)] = 0
+        plain = per_call(lambda v=values: th.sqrt(v, out=out), calls // 4)
+        floored = per_call(lambda v=values: th.clamp_min(v, tiny, out=out).sqrt_(), calls // 4)
+        print(f" {share:.1%}: {plain:.1f} / {floored:.1f} us;", end="")
+    print(" (plain / floored)")
 
 
 def zoo_parts(calls: int) -> None:

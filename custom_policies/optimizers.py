@@ -257,9 +257,11 @@ class FlatAdam(FlatStep, th.optim.Adam):  # type: ignore[misc]  # step: see Flat
     maximum) and the step counts are slices of one buffer per kind (:class:`FlatViews`), and the
     update runs torch's single-tensor arithmetic once over each buffer: the same per-element
     operations, so the same bits (tested). The second moment's root is taken at the zero-safe floor
-    (:func:`zero_safe_root`): dead ReLU units keep it at exactly 0, where torch's CPU square root is
-    about 4 times slower on this project's AMD machines. Options outside plain Adam/AMSGrad (weight decay,
-    maximize, capturable, differentiable, fused, complex parameters) run torch's own step.
+    (:func:`zero_safe_root`) while enough of it is below that floor: dead ReLU units keep it at
+    exactly 0, where torch's CPU square root is several times slower (bench_step_parts), but where
+    there are none the floor's extra pass costs more than it saves. Options outside plain
+    Adam/AMSGrad (weight decay, maximize, capturable, differentiable, fused, complex parameters) run
+    torch's own step.
     """
 
     def __init__(self, params: Any, *args: Any, **kwargs: Any) -> None:
@@ -270,7 +272,16 @@ class FlatAdam(FlatStep, th.optim.Adam):  # type: ignore[misc]  # step: see Flat
         super().__setstate__(state)  # type: ignore[no-untyped-call]  # torch leaves it untyped
         self._setup()
 
+    root_plan_every = 256
+    """Steps between two counts of a group's second moments below the zero-safe floor (one pass
+    over them): units die slowly, and the count only picks which of two equal computations runs."""
+
+    floor_share = 0.02
+    """The share of second moments below the floor (exact zeros, denormals) above which the floored
+    root is the faster: bench/bench_step_parts.py (root_costs)."""
+
     def _setup(self) -> None:
+        self._root_plans: dict[int, tuple[int, bool]] = {}  # group -> (steps, take the floored root)
         self._views: dict[bool, FlatViews] = {
             amsgrad: FlatViews(("exp_avg", "exp_avg_sq", "step", *(("max_exp_avg_sq",) if amsgrad else ())))
             for amsgrad in (False, True)
@@ -312,12 +323,23 @@ class FlatAdam(FlatStep, th.optim.Adam):  # type: ignore[misc]  # step: see Flat
             if flat is None:
                 self._torch_step()
                 return
-            groups.append((group, flat))
-        for group, flat in groups:
-            self._update_flat(group, flat)
+            groups.append((index, group, flat))
+        for index, group, flat in groups:
+            self._update_flat(index, group, flat)
 
-    @staticmethod
-    def _update_flat(group: dict[str, Any], flat: dict[str, th.Tensor]) -> None:
+    def _root(self, index: int, second: th.Tensor, floor: float | None) -> th.Tensor:
+        """torch's ``second.sqrt()``, or the root of max(second, floor), which gives the same
+        denominator (:func:`zero_safe_root`), where the floor exists, on the CPU, while more than
+        :attr:`floor_share` of the values lie below it (counted every :attr:`root_plan_every` steps)."""
+        if floor is None or second.device.type != "cpu":
+            return second.sqrt()
+        steps, floored = self._root_plans.get(index, (0, False))
+        if steps % self.root_plan_every == 0:
+            floored = int((second < floor).sum()) > self.floor_share * second.numel()
+        self._root_plans[index] = (steps + 1, floored)
+        return th.clamp_min(second, floor).sqrt_() if floored else second.sqrt()
+
+    def _update_flat(self, index: int, group: dict[str, Any], flat: dict[str, th.Tensor]) -> None:
         """torch's _single_tensor_adam for one tensor (not capturable, not differentiable)."""
         beta1, beta2 = group["betas"]
         param, grad, exp_avg, exp_avg_sq = flat["param"], flat["grad"], flat["exp_avg"], flat["exp_avg_sq"]
@@ -334,8 +356,9 @@ class FlatAdam(FlatStep, th.optim.Adam):  # type: ignore[misc]  # step: see Flat
             second = flat["max_exp_avg_sq"]
             th.maximum(second, exp_avg_sq, out=second)
         # torch's root of the second moment, at the zero-safe floor where that gives the same bits
-        floor = zero_safe_root(second.dtype, group["eps"], 1 / bias_correction2_sqrt)
-        root = second.sqrt() if floor is None else th.clamp_min(second, floor).sqrt_()
+        root = self._root(
+            index, second, zero_safe_root(second.dtype, group["eps"], 1 / bias_correction2_sqrt)
+        )
         denom = (root / bias_correction2_sqrt).add_(group["eps"])
         param.addcdiv_(exp_avg, denom, value=-step_size)
 

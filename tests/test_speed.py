@@ -340,18 +340,19 @@ def test_lean_actor_critic_forward_is_sb3s_bit_for_bit(experiment):
 
 @pytest.mark.parametrize("amsgrad", [False, True])
 @pytest.mark.parametrize(
-    "eps, betas, flush",
+    "eps, betas, flush, dead",
     [
-        (1e-7, (0.9, 0.999), False),
-        (1e-8, (0.9, 0.9999), True),  # torch's default eps, a slow second moment, denormals flushed
-        (1e-30, (0.9, 0.999), False),  # too small for the zero-safe root: torch's plain sqrt
+        (1e-7, (0.9, 0.999), False, True),
+        (1e-8, (0.9, 0.9999), True, True),  # torch's default eps, a slow second moment, flushed
+        (1e-30, (0.9, 0.999), False, True),  # too small for the zero-safe root: torch's plain sqrt
+        (1e-7, (0.9, 0.999), False, False),  # no dead units: torch's plain sqrt is the faster
     ],
 )
-def test_flat_adam_is_torchs_bit_for_bit_in_place_replaced_and_reloaded(amsgrad, eps, betas, flush):
+def test_flat_adam_is_torchs_bit_for_bit_in_place_replaced_and_reloaded(amsgrad, eps, betas, flush, dead):
     """FlatAdam equals torch's Adam exactly: gradients written in place (the flat path), gradients
     replaced by new tensors (the views rebuilt), a state dict loaded from torch's optimizer; with
-    dead units (second moments of exactly 0, whose root FlatAdam takes at the zero-safe floor) and
-    gradients whose squares underflow, denormals flushed or not."""
+    dead units (second moments of exactly 0, whose root FlatAdam then takes at the zero-safe floor)
+    and gradients whose squares underflow, denormals flushed or not, and without them."""
     generator = th.Generator().manual_seed(0)
     shapes = [(64, 4), (64,), (64, 64), (64,), (2, 64), (2,)]
     starts = [th.randn(*s, generator=generator) for s in shapes]
@@ -363,8 +364,9 @@ def test_flat_adam_is_torchs_bit_for_bit_in_place_replaced_and_reloaded(amsgrad,
     with flushed_denormals(flush):
         for step in range(30):
             grads = [th.randn(*s, generator=generator) * (0.1 if step % 7 else 3.0) for s in shapes]
-            grads[2][:20] = 0  # dead units: their second moments stay exactly 0
-            grads[2][20:30] *= 1e-21  # squares below float32's smallest normal
+            if dead:
+                grads[2][:20] = 0  # dead units: their second moments stay exactly 0
+                grads[2][20:30] *= 1e-21  # squares below float32's smallest normal
             for params, optimizer in ((ours, flat), (torchs, reference)):
                 for param, grad in zip(params, grads, strict=True):
                     if param.grad is None or step % 10 == 5:  # a fresh gradient tensor now and then
@@ -379,8 +381,9 @@ def test_flat_adam_is_torchs_bit_for_bit_in_place_replaced_and_reloaded(amsgrad,
         assert th.equal(ours_param, torchs_param)
         for name, value in reference.state[torchs_param].items():
             assert th.equal(flat.state[ours_param][name], value), name
-    assert (flat.state[ours[2]]["exp_avg_sq"][:20] == 0).all()
-    assert (zero_safe_root(th.float32, eps, 1 / (1 - betas[1]) ** 0.5) is None) == (eps < 1e-20)  # the path
+    assert (flat.state[ours[2]]["exp_avg_sq"][:20] == 0).all() == dead
+    assert (zero_safe_root(th.float32, eps, 1 / (1 - betas[1]) ** 0.5) is None) == (eps < 1e-20)
+    assert flat._root_plans.get(0, (0, False))[1] == (dead and eps > 1e-20)  # the floored root ran
 
 
 @pytest.mark.parametrize("scale", [0.01, 100.0])  # clipping off, clipping on
