@@ -281,7 +281,7 @@ class FlatAdam(FlatStep, th.optim.Adam):  # type: ignore[misc]  # step: see Flat
     root is the faster: bench/bench_step_parts.py (root_costs)."""
 
     def _setup(self) -> None:
-        self._root_plans: dict[int, tuple[int, bool]] = {}  # group -> (steps, take the floored root)
+        self._floored: dict[int, bool] = {}  # group -> take the floored root (from the last count)
         self._views: dict[bool, FlatViews] = {
             amsgrad: FlatViews(("exp_avg", "exp_avg_sq", "step", *(("max_exp_avg_sq",) if amsgrad else ())))
             for amsgrad in (False, True)
@@ -327,17 +327,16 @@ class FlatAdam(FlatStep, th.optim.Adam):  # type: ignore[misc]  # step: see Flat
         for index, group, flat in groups:
             self._update_flat(index, group, flat)
 
-    def _root(self, index: int, second: th.Tensor, floor: float | None) -> th.Tensor:
+    def _root(self, index: int, step: float, second: th.Tensor, floor: float | None) -> th.Tensor:
         """torch's ``second.sqrt()``, or the root of max(second, floor), which gives the same
         denominator (:func:`zero_safe_root`), where the floor exists, on the CPU, while more than
-        :attr:`floor_share` of the values lie below it (counted every :attr:`root_plan_every` steps)."""
+        :attr:`floor_share` of the values lie below it (counted at the group's first step here and
+        every :attr:`root_plan_every` of its steps)."""
         if floor is None or second.device.type != "cpu":
             return second.sqrt()
-        steps, floored = self._root_plans.get(index, (0, False))
-        if steps % self.root_plan_every == 0:
-            floored = int((second < floor).sum()) > self.floor_share * second.numel()
-        self._root_plans[index] = (steps + 1, floored)
-        return th.clamp_min(second, floor).sqrt_() if floored else second.sqrt()
+        if index not in self._floored or int(step) % self.root_plan_every == 1:
+            self._floored[index] = int((second < floor).sum()) > self.floor_share * second.numel()
+        return th.clamp_min(second, floor).sqrt_() if self._floored[index] else second.sqrt()
 
     def _update_flat(self, index: int, group: dict[str, Any], flat: dict[str, th.Tensor]) -> None:
         """torch's _single_tensor_adam for one tensor (not capturable, not differentiable)."""
@@ -356,9 +355,8 @@ class FlatAdam(FlatStep, th.optim.Adam):  # type: ignore[misc]  # step: see Flat
             second = flat["max_exp_avg_sq"]
             th.maximum(second, exp_avg_sq, out=second)
         # torch's root of the second moment, at the zero-safe floor where that gives the same bits
-        root = self._root(
-            index, second, zero_safe_root(second.dtype, group["eps"], 1 / bias_correction2_sqrt)
-        )
+        floor = zero_safe_root(second.dtype, group["eps"], 1 / bias_correction2_sqrt)
+        root = self._root(index, step, second, floor)
         denom = (root / bias_correction2_sqrt).add_(group["eps"])
         param.addcdiv_(exp_avg, denom, value=-step_size)
 

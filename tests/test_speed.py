@@ -383,7 +383,7 @@ def test_flat_adam_is_torchs_bit_for_bit_in_place_replaced_and_reloaded(amsgrad,
             assert th.equal(flat.state[ours_param][name], value), name
     assert (flat.state[ours[2]]["exp_avg_sq"][:20] == 0).all() == dead
     assert (zero_safe_root(th.float32, eps, 1 / (1 - betas[1]) ** 0.5) is None) == (eps < 1e-20)
-    assert flat._root_plans.get(0, (0, False))[1] == (dead and eps > 1e-20)  # the floored root ran
+    assert flat._floored.get(0, False) == (dead and eps > 1e-20)  # the floored root ran
 
 
 @pytest.mark.parametrize("scale", [0.01, 100.0])  # clipping off, clipping on
