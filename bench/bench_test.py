@@ -9,8 +9,9 @@ torch thread, checks that both give the same scores, and prints seconds per 1,00
 (median over the rounds) and the ratio new / old. A run that scores 500 makes 500 steps an episode,
 so its test of 100 episodes is 50,000 steps.
 
-``--batch K`` adds a third side: the same seeds K side by side (``test.batch``), whose actions
-must be those of one at a time (``harness.episodes.greedy_predictor``).
+``--batch K`` adds two sides: the same seeds K side by side (``test.batch``), whose actions must be
+those of one at a time (``harness.episodes.greedy_predictor``), once with state CartPole stepped in
+arrays (``harness.cartpole_batch``, what ``run_episodes`` does) and once in each episode's own env.
 
 Run: .venv/bin/python bench/bench_test.py [RUN_DIR ...] [--batch 100]
 (default: seed 0 of dqn-zoo, qrdqn-zoo, ppo-sb3, trpo-zoo and dqn-v2 under runs/, as
@@ -55,6 +56,11 @@ def old_loop(model: BaseAlgorithm, config: Experiment, seeds: list[int]) -> list
     return scores
 
 
+def envs_loop(model: BaseAlgorithm, config: Experiment, seeds: list[int]) -> list[int]:
+    """``run_episodes`` with each episode in its own env, as before state CartPole was stepped in arrays."""
+    return run_episodes(model, config, seeds, arrays=False)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run_dirs", nargs="*", type=Path, help="finished run folders")
@@ -81,8 +87,9 @@ def main() -> int:
     batched = args.batch > 1
     print(f"{args.episodes} test episodes each way, {args.rounds} alternating rounds, 1 torch thread")
     extra = f" batch {args.batch} s / 1k steps | batch {args.batch} / new |" if batched else ""
+    extra += f" batch {args.batch}, own envs, s / 1k steps | arrays / own envs |" if batched else ""
     print(f"| run | steps | old s / 1k steps | new s / 1k steps | new / old |{extra} same scores |")
-    print("| --- | --- | --- | --- | --- |" + (" --- | --- |" if batched else "") + " --- |")
+    print("| --- | --- | --- | --- | --- |" + (" --- | --- | --- | --- |" if batched else "") + " --- |")
     for run_dir in run_dirs:
         config, _ = read_run_config(run_dir / "config.yaml")
         config = dataclasses.replace(config, test_batch=1)  # "new": one at a time, as before
@@ -91,6 +98,7 @@ def main() -> int:
         sides: dict[str, tuple[Loop, Experiment]] = {"old": (old_loop, config), "new": (run_episodes, config)}
         if batched:
             sides["batch"] = (run_episodes, dataclasses.replace(config, test_batch=args.batch))
+            sides["envs"] = (envs_loop, dataclasses.replace(config, test_batch=args.batch))
         times: dict[str, list[float]] = {side: [] for side in sides}
         results: dict[str, list[int]] = {}
         for _ in range(args.rounds):
@@ -105,6 +113,7 @@ def main() -> int:
         row = f"| {run_dir} | {steps} | {old:.3f} | {new:.3f} | {new / old:.3f} |"
         if batched:
             row += f" {per_k['batch']:.3f} | {per_k['batch'] / per_k['new']:.3f} |"
+            row += f" {per_k['envs']:.3f} | {per_k['batch'] / per_k['envs']:.3f} |"
         print(f"{row} {same} |")
     return 0
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
@@ -14,6 +14,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from custom_policies.greedy import greedy_paths, sure_argmax
+from harness.cartpole_batch import CartPoleBatch, serves
 from harness.config import Experiment
 from harness.envs import frame_stack, make_env
 
@@ -77,7 +78,11 @@ def greedy_predictor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarray]
 
 
 def run_episodes(
-    model: BaseAlgorithm, config: Experiment, seeds: list[int], video_dir: Path | None = None
+    model: BaseAlgorithm,
+    config: Experiment,
+    seeds: list[int],
+    video_dir: Path | None = None,
+    arrays: bool = True,
 ) -> list[int]:
     """Scores (episode lengths) of greedy episodes (argmax Q / most probable action), one per seed.
 
@@ -86,23 +91,69 @@ def run_episodes(
     finished episode's place taken by the next seed. The environments' frames are the same as one at
     a time, and so are the actions of the MLP policies (:func:`greedy_predictor`: near-ties decided
     row by row); a CNN's may differ where batching changes its floating-point rounding (with a batch
-    of 1, one episode at a time, nothing differs). The video, if asked for, films the first seed's
-    episode.
+    of 1, one episode at a time, nothing differs). State CartPole without a video, more than one
+    episode at a time, is stepped in arrays (:class:`~harness.cartpole_batch.CartPoleBatch`: the
+    env's own arithmetic, the same states; one episode steps faster through its env). The
+    video, if asked for, films the first seed's episode.
+
+    :param arrays: False steps each episode's own env even where arrays would serve (bench_test's
+        reference side).
     """
     predict = greedy_predictor(model)
     pending = list(enumerate(seeds))[::-1]
-    active: list[_Episode] = []
+    players = _players(config, video_dir) if arrays else _OneByOne(config, video_dir)
     scores: dict[int, int] = {}
-    while pending or active:
-        while pending and len(active) < config.test_batch:
-            index, seed = pending.pop()
-            active.append(_Episode(index, config, seed, video_dir if index == 0 else None))
-        actions = predict(np.concatenate([episode.obs for episode in active]))
-        for episode, action in zip(active, actions, strict=True):
-            if episode.step(action):
-                scores[episode.index] = episode.steps
-        active = [episode for episode in active if episode.index not in scores]
+    while pending or len(players):
+        while pending and len(players) < config.test_batch:
+            players.add(*pending.pop())
+        scores.update(players.step(predict(players.observations())))
     return [scores[index] for index in range(len(seeds))]
+
+
+class _Players(Protocol):
+    """The active episodes of :func:`run_episodes`, in the order their observations are stacked."""
+
+    def __len__(self) -> int: ...
+
+    def add(self, index: int, seed: int) -> None: ...
+
+    def observations(self) -> np.ndarray: ...
+
+    def step(self, actions: np.ndarray) -> list[tuple[int, int]]: ...
+
+
+def _players(config: Experiment, video_dir: Path | None) -> _Players:
+    if video_dir is None and config.env.frame_stack == 1 and not config.pixels and config.test_batch > 1:
+        env = make_env(config)
+        limit = serves(env)
+        if limit is not None:
+            return CartPoleBatch(env, limit)
+        env.close()
+    return _OneByOne(config, video_dir)
+
+
+class _OneByOne:
+    """Each active episode in its own environment (:class:`_Episode`)."""
+
+    def __init__(self, config: Experiment, video_dir: Path | None) -> None:
+        self.config, self.video_dir = config, video_dir
+        self.active: list[_Episode] = []
+
+    def __len__(self) -> int:
+        return len(self.active)
+
+    def add(self, index: int, seed: int) -> None:
+        self.active.append(_Episode(index, self.config, seed, self.video_dir if index == 0 else None))
+
+    def observations(self) -> np.ndarray:
+        return np.concatenate([episode.obs for episode in self.active])
+
+    def step(self, actions: np.ndarray) -> list[tuple[int, int]]:
+        ended = [
+            episode for episode, action in zip(self.active, actions, strict=True) if episode.step(action)
+        ]
+        self.active = [episode for episode in self.active if episode not in ended]
+        return [(episode.index, episode.steps) for episode in ended]
 
 
 class _Episode:

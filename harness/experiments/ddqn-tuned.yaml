@@ -52,7 +52,7 @@ budget:
   episodes: null
 test:
   episodes: 100
-  batch: 10
+  batch: 100  # all 100 test episodes side by side: the scores of one at a time, in less time
 baselines:
 - ddqn-v2
 - dqn-zoo

@@ -46,7 +46,7 @@ budget:
   episodes: null
 test:
   episodes: 100
-  batch: 10  # evaluations and test: 10 episodes side by side (same scores, a fraction of the time)
+  batch: 100  # all 100 test episodes side by side: the scores of one at a time, in less time
 baselines:
 - dqn-v2
 - dqn-zoo
