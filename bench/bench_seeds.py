@@ -14,7 +14,8 @@ once, so each side pays two such tails where one whole command pays one.
 Prints each command's wall time, both sums and their ratio, and whether every run both sides have
 (seeds 0-4) learned the same episodes (bench/same_episodes.py); writes ``walls.csv`` and each
 command's log to ``--out``.
-Run: .venv/bin/python bench/bench_seeds.py --out /tmp/seeds-bar   (about 90 min on 2 cores)
+Run: .venv/bin/python bench/bench_seeds.py --out /tmp/seeds-bar   (about 90 min on 2 cores); with
+``--same-rows`` the head runs only the baseline's rows, so that both sides do the same work a seed.
 """
 
 from __future__ import annotations
@@ -77,6 +78,11 @@ def main() -> int:
     parser.add_argument("--baseline", default=BEFORE_SPEED_WORK, help=f"(default {BEFORE_SPEED_WORK})")
     parser.add_argument("--head", default="HEAD", help="the commit measured against it (default HEAD)")
     parser.add_argument("--out", type=Path, required=True, help="a new folder for the runs and logs")
+    parser.add_argument(
+        "--same-rows",
+        action="store_true",
+        help="the head runs only the rows the baseline's matrix has (rows added since are left out)",
+    )
     args = parser.parse_args()
     if args.out.exists():
         print(f"bench_seeds: --out {args.out} exists; give a new folder", file=sys.stderr)
@@ -91,6 +97,12 @@ def main() -> int:
             names = state_matrix(tree)
             first = [name for name in HALF_1 if name in names]
             halves[side] = (first, [name for name in names if name not in first])
+        if args.same_rows:
+            kept = set(halves["baseline"][0] + halves["baseline"][1])
+            added = [name for half in halves["head"] for name in half if name not in kept]
+            first, rest = ([name for name in half if name in kept] for half in halves["head"])
+            halves["head"] = (first, rest)
+            print(f"--same-rows: the head leaves out {' '.join(added) or 'nothing'}", flush=True)
         walls: dict[str, list[float]] = {"baseline": [], "head": []}
         for side, half in (("baseline", 0), ("head", 0), ("head", 1), ("baseline", 1)):
             walls[side].append(
