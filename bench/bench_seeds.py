@@ -92,17 +92,15 @@ def main() -> int:
         trees = {"baseline": stack.enter_context(checkout(args.baseline))}
         trees["head"] = stack.enter_context(checkout(args.head))
         seeds = {"baseline": 5, "head": 10}
+        matrices = {side: state_matrix(tree) for side, tree in trees.items()}
+        if args.same_rows:
+            added = [name for name in matrices["head"] if name not in matrices["baseline"]]
+            matrices["head"] = [name for name in matrices["head"] if name in matrices["baseline"]]
+            print(f"--same-rows: the head leaves out {' '.join(added) or 'nothing'}", flush=True)
         halves = {}
-        for side, tree in trees.items():
-            names = state_matrix(tree)
+        for side, names in matrices.items():
             first = [name for name in HALF_1 if name in names]
             halves[side] = (first, [name for name in names if name not in first])
-        if args.same_rows:
-            kept = set(halves["baseline"][0] + halves["baseline"][1])
-            added = [name for half in halves["head"] for name in half if name not in kept]
-            first, rest = ([name for name in half if name in kept] for half in halves["head"])
-            halves["head"] = (first, rest)
-            print(f"--same-rows: the head leaves out {' '.join(added) or 'nothing'}", flush=True)
         walls: dict[str, list[float]] = {"baseline": [], "head": []}
         for side, half in (("baseline", 0), ("head", 0), ("head", 1), ("baseline", 1)):
             walls[side].append(
