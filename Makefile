@@ -91,9 +91,11 @@ bench: install
 	$(PY) bench/bench_tune.py
 	$(PY) bench/bench_journal.py
 	$(PY) bench/bench_pixels.py
+	$(PY) bench/bench_heap.py --variant policy.extractor_kwargs.map_stride=2
 
 bench-pixels: install
 	$(PY) bench/bench_pixels.py
+	$(PY) bench/bench_heap.py --variant policy.extractor_kwargs.map_stride=2
 
 # Issue 12's seeds bar, interleaved (about 90 min on 2 cores): not part of `make bench`.
 bench-seeds: install

@@ -33,6 +33,9 @@ class PaperCNN(BaseFeaturesExtractor):
     """
 
     mode_free = True  # its forward never reads self.training (custom_policies.lean)
+    # Its batches' activations are hundreds of MB: glibc's freed heap blocks serve them faster than
+    # fresh mmaps (custom_policies.memory.keep_freed_memory; harness.train asks this attribute).
+    heap_batches = True
 
     def __init__(self, observation_space: spaces.Box, background: float | None = None) -> None:
         channels = observation_space.shape[0]
@@ -110,6 +113,9 @@ class KeypointCNN(BaseFeaturesExtractor):
         marks one frame's cart or pole, so a velocity is exactly the difference of two features.
         False mixes the frames in the first convolution.
     :param channels: the first convolution's feature maps.
+    :param map_stride: the second convolution's stride. 2 gives keypoint maps a quarter the size
+        (7 x 19 on 30 x 75 frames): the step's two convolutions cost about a third as much, and the
+        soft-argmax still gives positions between cells.
     :param precision: ``fp32``, or ``bf16``: the two convolutions run under bf16 autocast on
         frames in torch's channels_last layout (the CPU's AMX units), the soft-argmax in fp32. In
         pixel-ppo's training it saved little wall time (docs/pixel-agent-2026-12-15/explore/). The
@@ -126,6 +132,7 @@ class KeypointCNN(BaseFeaturesExtractor):
         per_frame: bool = False,
         channels: int = 16,
         precision: str = "fp32",
+        map_stride: int = 1,
     ) -> None:
         if precision not in ("fp32", "bf16"):
             raise ValueError(f"KeypointCNN precision must be fp32 or bf16, got {precision!r}")
@@ -136,7 +143,7 @@ class KeypointCNN(BaseFeaturesExtractor):
         self.cnn = nn.Sequential(
             nn.Conv2d(1 if per_frame else frames, channels, kernel_size=max(3, stride), stride=stride),
             nn.ReLU(),
-            nn.Conv2d(channels, keypoints, kernel_size=3, padding=1),
+            nn.Conv2d(channels, keypoints, kernel_size=3, padding=1, stride=map_stride),
         )
         _, rows, cols = output_shape(self.cnn, (1 if per_frame else frames, rows, cols))
         self.log_temperature = nn.Parameter(th.zeros(keypoints))

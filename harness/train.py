@@ -20,8 +20,18 @@ from harness.config import Experiment, dump_run_config, load_experiment
 from harness.envs import make_vec_env
 from harness.episodes import MAX_TRAIN_SEED
 from harness.errors import ArgumentParser, HarnessError, run_cli
-from harness.methods import get_method
+from harness.methods import EXTRACTORS, get_method
 from harness.rundir import check_run_dir, default_run_dir, prepare_run_dir, set_status, write_atomic
+
+
+def heap_batches(config: Experiment) -> bool:
+    """Whether ``config``'s trunk asks glibc to keep freed heap blocks (its ``heap_batches``).
+
+    The paper CNN's batches are hundreds of MB: reused heap blocks serve them faster than fresh,
+    page-faulting mmaps. Small trunks run slower so: it doubled pixel-ppo's stride-2 update
+    (docs/pixel-agent-2026-12-22/), so the setting belongs to the trunk, not to pixels.
+    """
+    return bool(getattr(EXTRACTORS.get(config.policy.get("extractor", "")), "heap_batches", False))
 
 
 def train(
@@ -42,8 +52,8 @@ def train(
     check_device(device)
     run_dir = Path(run_dir)
     check_run_dir(run_dir, force=force)  # every refusal comes before anything is written
-    if config.pixels:
-        keep_freed_memory()  # frame batches: reuse freed heap blocks instead of page-faulting fresh mmaps
+    if heap_batches(config):
+        keep_freed_memory()
     env = VecEpisodeStates(make_vec_env(config, seed))
     check_replay_memory(config, env.observation_space)
     model = build_model(config, env, seed, device=device)

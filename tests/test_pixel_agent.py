@@ -42,6 +42,32 @@ def test_keypoints_are_the_soft_argmax_of_each_feature_map():
         assert th.allclose(cnn(maps), th.zeros(1, 6), atol=1e-6)
 
 
+def test_keypoint_maps_of_stride_2_are_a_quarter_the_size_and_keep_positions_between_cells():
+    """map_stride 2: 7 x 19 maps on 30 x 75 frames, a grid to match, and the soft-argmax of two hot
+    neighbouring cells is the point halfway between them."""
+    space = spaces.Box(0, 1, (4, 30, 75), np.uint8)
+    cnn = KeypointCNN(space, keypoints=2, map_stride=2)
+    _, _, rows, cols = cnn.cnn(th.zeros(1, *space.shape)).shape
+    assert (rows, cols) == (7, 19) and cnn.grid.shape == (7 * 19, 2) and cnn.features_dim == 4
+    maps = th.zeros(1, 2, rows, cols)
+    maps[0, 0, 3, 9] = 1.0  # the centre cell
+    maps[0, 1, 6, 0] = maps[0, 1, 6, 1] = 1.0  # two cells of the bottom row
+    cnn.cnn = th.nn.Identity()
+    with th.no_grad():
+        cnn.log_temperature.fill_(np.log(50.0))
+        points = cnn(maps).reshape(2, 2)
+    assert th.allclose(points, th.tensor([[0.0, 0.0], [-1.0 + 1.0 / 18, 1.0]]), atol=1e-3), points
+
+
+def test_only_the_paper_cnn_keeps_freed_heap_blocks():
+    """keep_freed_memory serves the paper CNN's batches of hundreds of MB; pixel-ppo's small trunk
+    ran its update at half speed with it, and state rows have no frames."""
+    from harness.train import heap_batches
+
+    assert heap_batches(load_experiment("cnn-dqn"))
+    assert not heap_batches(load_experiment("pixel-ppo")) and not heap_batches(load_experiment("ppo"))
+
+
 @pytest.mark.parametrize("extractor", [KeypointCNN, SmallCNN])
 def test_pixel_extractors_learn_through_every_parameter(extractor):
     space = spaces.Box(0, 1, (4, 30, 75), np.uint8)
