@@ -22,6 +22,7 @@ import time
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 import torch as th
+from bench_pixels import median_in_fresh_process
 
 
 def _update_times(overrides: list[str], heap: bool, updates: int, threads: int, out: mp.Queue) -> None:
@@ -59,13 +60,7 @@ def _update_times(overrides: list[str], heap: bool, updates: int, threads: int, 
 
 def update_s(overrides: list[str], heap: bool, updates: int, threads: int) -> float:
     """The median seconds of ``updates`` pixel-ppo updates in a fresh process."""
-    context = mp.get_context("spawn")
-    queue = context.Queue()
-    process = context.Process(target=_update_times, args=(overrides, heap, updates, threads, queue))
-    process.start()
-    times = queue.get()
-    process.join()
-    return statistics.median(times)
+    return median_in_fresh_process(_update_times, overrides, heap, updates, threads)
 
 
 def main() -> None:

@@ -41,6 +41,7 @@ import statistics
 import tempfile
 import time
 from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
@@ -141,14 +142,20 @@ def _cnn_step_times(variant: str, steps: int, threads: int, out: mp.Queue) -> No
     out.put(times)
 
 
-def cnn_step_s(variant: str, steps: int, threads: int) -> float:
+def median_in_fresh_process(target: Callable[..., None], *args: object) -> float:
+    """The median of the times ``target(*args, queue)`` puts on ``queue``, run in a spawned process
+    (for process-wide settings: the allocator, HARNESS_NATIVE)."""
     context = mp.get_context("spawn")
     queue = context.Queue()
-    process = context.Process(target=_cnn_step_times, args=(variant, steps, threads, queue))
+    process = context.Process(target=target, args=(*args, queue))
     process.start()
     times = queue.get()
     process.join()
     return statistics.median(times)
+
+
+def cnn_step_s(variant: str, steps: int, threads: int) -> float:
+    return median_in_fresh_process(_cnn_step_times, variant, steps, threads)
 
 
 def training_steps_per_s(experiment: str, steps: int, threads: int) -> float:

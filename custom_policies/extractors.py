@@ -114,8 +114,9 @@ class KeypointCNN(BaseFeaturesExtractor):
         False mixes the frames in the first convolution.
     :param channels: the first convolution's feature maps.
     :param map_stride: the second convolution's stride. 2 gives keypoint maps a quarter the size
-        (7 x 19 on 30 x 75 frames): the step's two convolutions cost about a third as much, and the
-        soft-argmax still gives positions between cells.
+        (7 x 19 on 30 x 75 frames): pixel-ppo's update took 0.40 of stride 1's (bench/bench_heap.py),
+        and the soft-argmax still gives positions between cells; it learned less a step
+        (docs/pixel-agent-2026-12-22/).
     :param precision: ``fp32``, or ``bf16``: the two convolutions run under bf16 autocast on
         frames in torch's channels_last layout (the CPU's AMX units), the soft-argmax in fp32. In
         pixel-ppo's training it saved little wall time (docs/pixel-agent-2026-12-15/explore/). The

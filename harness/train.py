@@ -28,8 +28,9 @@ def heap_batches(config: Experiment) -> bool:
     """Whether ``config``'s trunk asks glibc to keep freed heap blocks (its ``heap_batches``).
 
     The paper CNN's batches are hundreds of MB: reused heap blocks serve them faster than fresh,
-    page-faulting mmaps. Small trunks run slower so: it doubled pixel-ppo's stride-2 update
-    (docs/pixel-agent-2026-12-22/), so the setting belongs to the trunk, not to pixels.
+    page-faulting mmaps. Small trunks run slower so: pixel-ppo's update took 1.24x as long, 1.72x
+    with stride-2 maps (bench/bench_heap.py, docs/pixel-agent-2026-12-22/), so the setting belongs
+    to the trunk, not to pixels.
     """
     return bool(getattr(EXTRACTORS.get(config.policy.get("extractor", "")), "heap_batches", False))
 

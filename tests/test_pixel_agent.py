@@ -61,7 +61,7 @@ def test_keypoint_maps_of_stride_2_are_a_quarter_the_size_and_keep_positions_bet
 
 def test_only_the_paper_cnn_keeps_freed_heap_blocks():
     """keep_freed_memory serves the paper CNN's batches of hundreds of MB; pixel-ppo's small trunk
-    ran its update at half speed with it, and state rows have no frames."""
+    took 1.24x as long an update with it (bench_heap), and state rows have no frames."""
     from harness.train import heap_batches
 
     assert heap_batches(load_experiment("cnn-dqn"))
