@@ -92,10 +92,12 @@ bench: install
 	$(PY) bench/bench_journal.py
 	$(PY) bench/bench_pixels.py
 	$(PY) bench/bench_heap.py --variant policy.extractor_kwargs.map_stride=2
+	$(PY) bench/bench_keypoints.py
 
 bench-pixels: install
 	$(PY) bench/bench_pixels.py
 	$(PY) bench/bench_heap.py --variant policy.extractor_kwargs.map_stride=2
+	$(PY) bench/bench_keypoints.py
 
 # Issue 12's seeds bar, interleaved (about 90 min on 2 cores): not part of `make bench`.
 bench-seeds: install

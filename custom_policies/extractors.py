@@ -102,7 +102,7 @@ class KeypointCNN(BaseFeaturesExtractor):
 
     conv 16 over the stacked frames (3x3 stride 2, or ``stride`` x ``stride`` patches for a stride
     above 3), ReLU, conv ``keypoints`` 3x3 padded, then the soft-argmax with a learned temperature
-    per map.
+    per map: ``softmax(maps * exp(log_temperature)) @ grid`` (:meth:`textbook_forward`).
 
     :param observation_space: channel-first ``(C, H, W)`` binarised frames, C stacked frames.
     :param keypoints: feature maps, each giving one (x, y) keypoint: ``2 * keypoints`` features.
@@ -117,10 +117,23 @@ class KeypointCNN(BaseFeaturesExtractor):
         (7 x 19 on 30 x 75 frames): pixel-ppo's update took 0.40 of stride 1's (bench/bench_heap.py),
         and the soft-argmax still gives positions between cells; it learned less a step
         (docs/pixel-agent-2026-12-22/).
-    :param precision: ``fp32``, or ``bf16``: the two convolutions run under bf16 autocast on
-        frames in torch's channels_last layout (the CPU's AMX units), the soft-argmax in fp32. In
-        pixel-ppo's training it saved little wall time (docs/pixel-agent-2026-12-15/explore/). The
-        weights keep their layout, so SB3's initialisation draws the same values.
+    :param precision: ``fp32``, or ``bf16``: the two convolutions run under bf16 autocast (the
+        CPU's AMX units), the soft-argmax in fp32. In pixel-ppo's training it saved little wall
+        time (docs/pixel-agent-2026-12-15/explore/).
+    :param crop_rows: ``(start, stop)``: the rows of the frames the CNN reads, or None for all. On
+        CartPole's 30 x 75 frames (downsample 8) only rows 2-19 are ever drawn (the pole's tip stays
+        below row 2, the cart's bottom edge is row 19; tests/test_pixel_agent.py), so ``(2, 21)`` loses
+        nothing and the first convolution's 3x3/2 windows then fall where they fell on rows 2-20 of
+        the whole frame: 9 x 37 maps instead of 14 x 37, 0.64 of the cells.
+    :param textbook: compute the features as the formula reads (:meth:`textbook_forward`): the maps
+        scaled by the temperature, in torch's default layout, fp32. False (the default) gives the
+        same function faster, values and gradients equal to fp32 rounding (tested): the scale is
+        applied to the second convolution's weights and bias (32 x 16 x 9 numbers) instead of its
+        output (a million numbers in a batch of 256), which saves a pass over the maps forward and
+        two backward; and the convolutions run on frames in torch's channels_last layout, where
+        oneDNN's kernels need no reorder, the soft-argmax reading the maps in that layout. The
+        weights keep their layout, so SB3's initialisation draws the same values. bench_keypoints
+        times both.
     """
 
     mode_free = True  # its forward never reads self.training (custom_policies.lean)
@@ -134,13 +147,22 @@ class KeypointCNN(BaseFeaturesExtractor):
         channels: int = 16,
         precision: str = "fp32",
         map_stride: int = 1,
+        textbook: bool = False,
+        crop_rows: tuple[int, int] | None = None,
     ) -> None:
         if precision not in ("fp32", "bf16"):
             raise ValueError(f"KeypointCNN precision must be fp32 or bf16, got {precision!r}")
         frames, rows, cols = observation_space.shape
+        self.rows = slice(None) if crop_rows is None else slice(*crop_rows)
+        rows = len(range(rows)[self.rows])
+        if rows < 3:
+            raise ValueError(
+                f"KeypointCNN crop_rows {crop_rows} keeps {rows} of {observation_space.shape[1]} rows"
+            )
         super().__init__(observation_space, keypoints * 2 * (frames if per_frame else 1))
         self.per_frame = per_frame
         self.bf16 = precision == "bf16"
+        self.textbook = textbook
         self.cnn = nn.Sequential(
             nn.Conv2d(1 if per_frame else frames, channels, kernel_size=max(3, stride), stride=stride),
             nn.ReLU(),
@@ -154,12 +176,42 @@ class KeypointCNN(BaseFeaturesExtractor):
         self.register_buffer("grid", grid, persistent=False)  # (rows * cols, 2): each cell's (x, y)
 
     def forward(self, observations: th.Tensor) -> th.Tensor:
+        if self.textbook:
+            return self.textbook_forward(observations)
         batch = observations.shape[0]
+        observations = observations[:, :, self.rows]
         if self.per_frame:  # (B, C, H, W) -> (B * C, 1, H, W): each frame through the same CNN
             observations = observations.reshape(-1, 1, *observations.shape[2:])
-        if self.bf16:
-            observations = observations.contiguous(memory_format=th.channels_last)
+        observations = observations.contiguous(memory_format=th.channels_last)
         with th.autocast(observations.device.type, dtype=th.bfloat16, enabled=self.bf16):
-            maps = self.cnn(observations)
-        logits = maps.float().flatten(2) * self.log_temperature.exp()[:, None]
-        return (th.softmax(logits, dim=-1) @ self.grid).reshape(batch, -1)
+            logits = self._scaled_maps(observations)
+        return self.soft_argmax(logits.to(self.grid.dtype)).reshape(batch, -1)  # bf16 maps: to fp32
+
+    def _scaled_maps(self, observations: th.Tensor) -> th.Tensor:
+        """``cnn(observations) * exp(log_temperature)`` per map, the scale applied to conv 2's weights."""
+        conv1, relu, conv2 = self.cnn
+        assert isinstance(conv2, nn.Conv2d)
+        scale = self.log_temperature.exp()
+        weight = conv2.weight * scale[:, None, None, None]
+        bias = None if conv2.bias is None else conv2.bias * scale
+        return th.conv2d(relu(conv1(observations)), weight, bias, conv2.stride, conv2.padding)
+
+    def soft_argmax(self, logits: th.Tensor) -> th.Tensor:
+        """(B, K, H, W) logits, in either layout -> (B, K, 2): each map's expected (x, y) on the grid.
+
+        The softmax runs over the cells of a (B, H * W, K) view, which channels_last maps give without
+        a copy.
+        """
+        batch, maps = logits.shape[:2]
+        probabilities = th.softmax(logits.permute(0, 2, 3, 1).reshape(batch, -1, maps), dim=1)
+        return (self.grid.T @ probabilities).transpose(1, 2)
+
+    def textbook_forward(self, observations: th.Tensor) -> th.Tensor:
+        """The features as the formula reads, fp32 in torch's default layout: the reference that
+        :meth:`forward` equals to fp32 rounding (tested), and bench_keypoints' baseline."""
+        batch = observations.shape[0]
+        observations = observations[:, :, self.rows]
+        if self.per_frame:
+            observations = observations.reshape(-1, 1, *observations.shape[2:])
+        logits = self.cnn(observations) * self.log_temperature.exp()[:, None, None]
+        return (th.softmax(logits.flatten(2), dim=-1) @ self.grid).reshape(batch, -1)

@@ -111,3 +111,46 @@ class CartPoleBatch:
         keep = ~ended
         self.index, self.steps, self.state = self.index[keep], self.steps[keep], self.state[keep]
         return finished
+
+
+class FramesBatch:
+    """:class:`CartPoleBatch`'s episodes observed as fast-renderer frames, stacked as SB3 stacks them.
+
+    Each active episode's frames come from one :class:`~harness.fast_render.BinarisedRenderer` call
+    over all the states (the frames :class:`~harness.pixels.FastPixelObservation` draws from each env's
+    state), and its stack is what ``VecFrameStack`` over that env's own ``DummyVecEnv`` holds: zeros and
+    the first frame at reset, then the oldest frame dropped and the newest appended each step, on the
+    channel axis. So the observations, and a batch's rows and their order, are those of
+    ``run_episodes``' one-env-per-episode path (tests/test_cartpole_batch.py).
+
+    :param batch: the episodes' states, stepped as the env steps them.
+    :param draw: the renderer: ``(n, 4)`` float64 states -> ``(n, 1, H, W)`` uint8 frames.
+    :param stack: frames per observation (``env.frame_stack``).
+    """
+
+    def __init__(self, batch: CartPoleBatch, draw: Any, stack: int) -> None:
+        self.batch, self.draw, self.stack = batch, draw, stack
+        _, rows, cols = draw.shape
+        self.frames = np.zeros((0, stack, rows, cols), dtype=np.uint8)
+
+    def __len__(self) -> int:
+        return len(self.batch)
+
+    def add(self, index: int, seed: int) -> None:
+        """Start episode ``index``, reset with ``seed``; its stack is zeros and its first frame."""
+        self.batch.add(index, seed)
+        stack = np.zeros((1, *self.frames.shape[1:]), dtype=np.uint8)
+        stack[:, -1:] = self.draw(self.batch.state[-1:])
+        self.frames = np.concatenate([self.frames, stack])
+
+    def observations(self) -> np.ndarray:
+        """The active episodes' stacked frames, (n, stack, H, W) uint8, oldest frame first."""
+        return self.frames
+
+    def step(self, actions: np.ndarray) -> list[tuple[int, int]]:
+        """Play one action per active episode; returns ``(index, length)`` of those that ended."""
+        before = self.batch.index
+        finished = self.batch.step(actions)
+        kept = np.isin(before, self.batch.index)
+        self.frames = np.concatenate([self.frames[kept, 1:], self.draw(self.batch.state)], axis=1)
+        return finished

@@ -14,9 +14,10 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from custom_policies.greedy import greedy_paths, sure_argmax
-from harness.cartpole_batch import CartPoleBatch, serves
+from harness.cartpole_batch import CartPoleBatch, FramesBatch, serves
 from harness.config import Experiment
-from harness.envs import frame_stack, make_env
+from harness.envs import fast_pixels, frame_stack, make_env
+from harness.pixels import FastPixelObservation
 
 TEST_SEED_BASE = 1_000_000  # final test episodes (harness.evaluate)
 EVAL_SEED_BASE = 2_000_000  # periodic evaluations during training and tuning, disjoint from the test's
@@ -91,10 +92,11 @@ def run_episodes(
     finished episode's place taken by the next seed. The environments' frames are the same as one at
     a time, and so are the actions of the MLP policies (:func:`greedy_predictor`: near-ties decided
     row by row); a CNN's may differ where batching changes its floating-point rounding (with a batch
-    of 1, one episode at a time, nothing differs). State CartPole without a video, more than one
-    episode at a time, is stepped in arrays (:class:`~harness.cartpole_batch.CartPoleBatch`: the
-    env's own arithmetic, the same states; one episode steps faster through its env). The
-    video, if asked for, films the first seed's episode.
+    of 1, one episode at a time, nothing differs). CartPole without a video, more than one episode
+    at a time, is stepped in arrays (:class:`~harness.cartpole_batch.CartPoleBatch`: the env's own
+    arithmetic, the same states; one episode steps faster through its env) where it observes its
+    state, or the fast renderer's frames (:class:`~harness.cartpole_batch.FramesBatch`: one
+    renderer call a step, the same stacks). The video, if asked for, films the first seed's episode.
 
     :param arrays: False steps each episode's own env even where arrays would serve (bench_test's
         reference side).
@@ -123,12 +125,20 @@ class _Players(Protocol):
 
 
 def _players(config: Experiment, video_dir: Path | None) -> _Players:
-    if video_dir is None and config.env.frame_stack == 1 and not config.pixels and config.test_batch > 1:
-        env = make_env(config)
+    """CartPole's episodes in arrays where the env allows: state observations of one frame, or the
+    fast renderer's frames (:class:`~harness.cartpole_batch.FramesBatch`); else each in its own env."""
+    if video_dir is not None or config.test_batch == 1 or (config.pixels and not fast_pixels(config)):
+        return _OneByOne(config, video_dir)
+    env = make_env(config)
+    if isinstance(env, FastPixelObservation):
+        limit = serves(env.env)
+        if limit is not None:
+            return FramesBatch(CartPoleBatch(env.env, limit), env.renderer, config.env.frame_stack)
+    elif config.env.frame_stack == 1:
         limit = serves(env)
         if limit is not None:
             return CartPoleBatch(env, limit)
-        env.close()
+    env.close()
     return _OneByOne(config, video_dir)
 
 

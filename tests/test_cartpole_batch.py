@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from harness.cartpole_batch import CartPoleBatch, serves
+from harness.cartpole_batch import CartPoleBatch, FramesBatch, serves
 from harness.config import load_experiment
 from harness.envs import make_env
 from harness.episodes import _OneByOne, _players
@@ -74,15 +74,54 @@ def test_episodes_in_arrays_are_each_envs_own(experiment):
 
 
 def test_every_state_row_of_the_matrix_is_played_in_arrays():
-    """The fast path engages for every state experiment `make reproduce` runs, and for no pixel or
-    frame-stacked one, nor for a filmed test."""
+    """The fast path engages for every state experiment `make reproduce` runs, and for no pygame-pixel or
+    frame-stacked state one, nor for a filmed test; fast-renderer frames are played as FramesBatch."""
     state_rows = {job.experiment for job in matrix(ReproduceSettings(pixel_seeds=0))}
     assert len(state_rows) >= 15
     for name in state_rows:
         config = load_experiment(name)
         assert serves(make_env(config)) == 500, name
     assert isinstance(_players(load_experiment("ppo"), video_dir=Path("videos")), _OneByOne)
-    for name in ("pixel-ppo", "cnn-dqn"):
+    assert isinstance(_players(load_experiment("pixel-ppo"), None), FramesBatch)
+    assert isinstance(_players(load_experiment("pixel-ppo", ["test.batch=1"]), None), _OneByOne)
+    for name in ("cnn-dqn", "cnn-dqn-stack"):  # pygame frames
         assert isinstance(_players(load_experiment(name), None), _OneByOne)
     assert serves(gym.make("CartPole-v1", render_mode="rgb_array")) is None
     assert serves(gym.make("Acrobot-v1")) is None
+
+
+def _pixel_controller(frames: np.ndarray) -> np.ndarray:
+    """A fixed policy of the newest 30 x 75 frame: push towards the side the pole leans to (its drawn
+    pixels in rows 0-13 against the cart's in rows 15-20), so episodes end at many lengths."""
+    drawn = 1 - frames[:, -1].astype(np.float64)
+    columns = np.arange(drawn.shape[-1])
+
+    def centre(rows: np.ndarray) -> np.ndarray:
+        return (rows.sum(axis=1) @ columns) / np.maximum(rows.sum(axis=(1, 2)), 1)
+
+    return (centre(drawn[:, :14]) > centre(drawn[:, 15:21])).astype(np.int64)
+
+
+def test_fast_renderer_frames_in_arrays_are_each_envs_own_stacks():
+    """pixel-ppo's test in arrays: every observation, stacked frames included, equals the one its
+    own env (FastPixelObservation under SB3's DummyVecEnv and VecFrameStack) gives, step by step,
+    with episodes ending and new ones taking their places; and the episode lengths are the same."""
+    config = load_experiment("pixel-ppo")
+    seeds = list(range(1_000_000, 1_000_012))
+    one, batch = _OneByOne(config, None), _players(config, None)
+    assert isinstance(batch, FramesBatch)
+    pending, scores, steps = list(enumerate(seeds))[::-1], {}, 0
+    while pending or len(one):
+        while pending and len(one) < 5:
+            index, seed = pending.pop()
+            one.add(index, seed)
+            batch.add(index, seed)
+        frames = batch.observations()
+        assert frames.dtype == np.uint8 and frames.tobytes() == one.observations().tobytes()
+        actions = _pixel_controller(frames)
+        ended = one.step(actions)
+        assert batch.step(actions) == ended
+        scores.update(ended)
+        steps += 1
+    lengths = [scores[index] for index in range(len(seeds))]
+    assert len(set(lengths)) > 3 and max(lengths) > 50, lengths

@@ -31,15 +31,49 @@ def test_keypoints_are_the_soft_argmax_of_each_feature_map():
     maps = th.zeros(1, 3, rows, cols)
     for k, (row, col) in enumerate(peaks):
         maps[0, k, row, col] = 1.0
-    cnn.cnn = th.nn.Identity()  # the soft-argmax alone, on maps we know
-    with th.no_grad():
-        cnn.log_temperature.fill_(np.log(50.0))
-        points = cnn(maps).reshape(3, 2)
+    points = cnn.soft_argmax(maps * 50.0)[0]  # the soft-argmax alone, on maps we know
     expected = th.tensor([[-1.0, -1.0], [1.0, 1.0], [0.0, -1.0 + 2.0 * 7 / 13]])  # column 18 of 37 is x = 0
     assert th.allclose(points, expected, atol=1e-3), points
-    with th.no_grad():  # a flat map (temperature 0 after exp(-inf)) averages to the centre
-        cnn.log_temperature.fill_(-float("inf"))
-        assert th.allclose(cnn(maps), th.zeros(1, 6), atol=1e-6)
+    assert th.equal(cnn.soft_argmax(maps.contiguous(memory_format=th.channels_last) * 50.0)[0], points)
+    assert th.allclose(cnn.soft_argmax(maps * 0.0), th.zeros(1, 3, 2), atol=1e-6)  # flat: the centre
+
+
+@pytest.mark.parametrize(
+    "kwargs", [{}, {"map_stride": 2}, {"per_frame": True, "keypoints": 4}, {"crop_rows": (2, 21)}]
+)
+def test_keypoint_forward_equals_the_textbook_formula_in_values_and_gradients(kwargs):
+    """forward (temperature folded into conv 2's weights, channels_last frames) computes the same
+    function as textbook_forward (the maps scaled, default layout): in float64 the features and every
+    parameter's gradient agree to 1e-9, and in fp32 each side is as far from float64's values as fp32
+    rounding puts the textbook side, give or take 10x."""
+    space = spaces.Box(0, 1, (4, 30, 75), np.uint8)
+    frames = (th.rand(6, 4, 30, 75, generator=th.Generator().manual_seed(1)) > 0.1).double()
+    weights = th.randn(6, KeypointCNN(space, **kwargs).features_dim, generator=th.Generator().manual_seed(2))
+    sides = {}
+    for dtype in (th.float32, th.float64):
+        th.manual_seed(0)
+        cnn = KeypointCNN(space, **kwargs)
+        with th.no_grad():
+            cnn.log_temperature.copy_(th.linspace(1.0, 3.0, len(cnn.log_temperature)))
+        cnn.to(dtype)
+        for name, forward in (("ours", cnn.forward), ("textbook", cnn.textbook_forward)):
+            cnn.zero_grad()
+            features = forward(frames.to(dtype))
+            (features * weights.to(dtype)).sum().backward()
+            sides[name, dtype] = [features.detach(), *(p.grad.clone() for p in cnn.parameters())]
+    truths = sides["textbook", th.float64]
+    largest_gradient = max(float(g.abs().max()) for g in truths[1:])
+    for index, truth in enumerate(truths):
+        # conv 2's bias gets no gradient (the softmax ignores a constant added to a map): gradients
+        # are measured against the largest one
+        scale = float(truth.abs().max()) if index == 0 else largest_gradient
+        ours, ours32, theirs32 = (
+            sides[key][index]
+            for key in [("ours", th.float64), ("ours", th.float32), ("textbook", th.float32)]
+        )
+        assert float((ours - truth).abs().max()) <= 1e-9 * scale
+        rounding = float((theirs32.double() - truth).abs().max())
+        assert float((ours32.double() - truth).abs().max()) <= 10 * rounding + 1e-7 * scale
 
 
 def test_keypoint_maps_of_stride_2_are_a_quarter_the_size_and_keep_positions_between_cells():
@@ -52,11 +86,37 @@ def test_keypoint_maps_of_stride_2_are_a_quarter_the_size_and_keep_positions_bet
     maps = th.zeros(1, 2, rows, cols)
     maps[0, 0, 3, 9] = 1.0  # the centre cell
     maps[0, 1, 6, 0] = maps[0, 1, 6, 1] = 1.0  # two cells of the bottom row
-    cnn.cnn = th.nn.Identity()
-    with th.no_grad():
-        cnn.log_temperature.fill_(np.log(50.0))
-        points = cnn(maps).reshape(2, 2)
+    points = cnn.soft_argmax(maps * 50.0)[0]
     assert th.allclose(points, th.tensor([[0.0, 0.0], [-1.0 + 1.0 / 18, 1.0]]), atol=1e-3), points
+
+
+def test_rows_outside_2_to_19_are_never_drawn_and_a_cropped_trunk_ignores_them():
+    """On 30 x 75 frames (downsample 8) of 20,000 states across the non-terminal box and past it, only
+    rows 2-19 ever hold a drawn pixel (the fast renderer's frames are pygame's, tests/test_fast_render.py).
+    KeypointCNN(crop_rows=(2, 21)) reads rows 2-20 only: 9 x 37 maps, features unchanged by anything
+    in the other rows; a crop of under 3 rows is refused."""
+    from harness.fast_render import Geometry, renderer
+
+    rng = np.random.default_rng(0)
+    states = rng.uniform([-2.5, -3.0, -0.25, -3.0], [2.5, 3.0, 0.25, 3.0], size=(20_000, 4))
+    drawn = renderer(8, 160, Geometry())(states)[:, 0] == 0
+    assert list(np.flatnonzero(drawn.any(axis=(0, 2)))) == list(range(2, 20))
+    space = spaces.Box(0, 1, (4, 30, 75), np.uint8)
+    th.manual_seed(0)
+    cnn = KeypointCNN(space, crop_rows=(2, 21))
+    _, _, rows, cols = cnn.cnn(th.zeros(1, 4, 19, 75)).shape
+    assert (rows, cols) == (9, 37) and cnn.grid.shape == (9 * 37, 2)
+    frames = (th.rand(3, 4, 30, 75, generator=th.Generator().manual_seed(0)) > 0.1).float()
+    changed = frames.clone()
+    changed[:, :, :2], changed[:, :, 21:] = 0.0, 0.0
+    with th.no_grad():
+        assert th.equal(cnn(frames), cnn(changed)) and th.equal(
+            cnn.textbook_forward(frames), cnn.textbook_forward(changed)
+        )
+        changed[:, :, 20] = 0.0
+        assert not th.equal(cnn(frames), cnn(changed))
+    with pytest.raises(ValueError, match="keeps 2 of 30 rows"):
+        KeypointCNN(space, crop_rows=(28, 40))
 
 
 def test_only_the_paper_cnn_keeps_freed_heap_blocks():
