@@ -179,13 +179,18 @@ class KeypointCNN(BaseFeaturesExtractor):
         if self.textbook:
             return self.textbook_forward(observations)
         batch = observations.shape[0]
-        observations = observations[:, :, self.rows]
-        if self.per_frame:  # (B, C, H, W) -> (B * C, 1, H, W): each frame through the same CNN
-            observations = observations.reshape(-1, 1, *observations.shape[2:])
-        observations = observations.contiguous(memory_format=th.channels_last)
+        observations = self._cnn_input(observations).contiguous(memory_format=th.channels_last)
         with th.autocast(observations.device.type, dtype=th.bfloat16, enabled=self.bf16):
             logits = self._scaled_maps(observations)
         return self.soft_argmax(logits.to(self.grid.dtype)).reshape(batch, -1)  # bf16 maps: to fp32
+
+    def _cnn_input(self, observations: th.Tensor) -> th.Tensor:
+        """The rows the CNN reads (``crop_rows``); with ``per_frame``, (B, C, H, W) -> (B * C, 1, H, W):
+        each frame through the same CNN."""
+        observations = observations[:, :, self.rows]
+        if self.per_frame:
+            observations = observations.reshape(-1, 1, *observations.shape[2:])
+        return observations
 
     def _scaled_maps(self, observations: th.Tensor) -> th.Tensor:
         """``cnn(observations) * exp(log_temperature)`` per map, the scale applied to conv 2's weights."""
@@ -210,8 +215,5 @@ class KeypointCNN(BaseFeaturesExtractor):
         """The features as the formula reads, fp32 in torch's default layout: the reference that
         :meth:`forward` equals to fp32 rounding (tested), and bench_keypoints' baseline."""
         batch = observations.shape[0]
-        observations = observations[:, :, self.rows]
-        if self.per_frame:
-            observations = observations.reshape(-1, 1, *observations.shape[2:])
-        logits = self.cnn(observations) * self.log_temperature.exp()[:, None, None]
+        logits = self.cnn(self._cnn_input(observations)) * self.log_temperature.exp()[:, None, None]
         return (th.softmax(logits.flatten(2), dim=-1) @ self.grid).reshape(batch, -1)

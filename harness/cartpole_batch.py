@@ -28,6 +28,7 @@ from gymnasium.envs.classic_control.cartpole import CartPoleEnv
 from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker, TimeLimit
 
 from harness.envs import TerminalReward
+from harness.fast_render import BinarisedRenderer
 
 # Wrappers that change neither observations nor when an episode ends (TimeLimit's limit is read).
 NEUTRAL_WRAPPERS = (TimeLimit, OrderEnforcing, PassiveEnvChecker, TerminalReward)
@@ -128,8 +129,8 @@ class FramesBatch:
     :param stack: frames per observation (``env.frame_stack``).
     """
 
-    def __init__(self, batch: CartPoleBatch, draw: Any, stack: int) -> None:
-        self.batch, self.draw, self.stack = batch, draw, stack
+    def __init__(self, batch: CartPoleBatch, draw: BinarisedRenderer, stack: int) -> None:
+        self.batch, self.draw = batch, draw
         _, rows, cols = draw.shape
         self.frames = np.zeros((0, stack, rows, cols), dtype=np.uint8)
 

@@ -110,7 +110,7 @@ def test_fast_renderer_frames_in_arrays_are_each_envs_own_stacks():
     seeds = list(range(1_000_000, 1_000_012))
     one, batch = _OneByOne(config, None), _players(config, None)
     assert isinstance(batch, FramesBatch)
-    pending, scores, steps = list(enumerate(seeds))[::-1], {}, 0
+    pending, scores = list(enumerate(seeds))[::-1], {}
     while pending or len(one):
         while pending and len(one) < 5:
             index, seed = pending.pop()
@@ -122,6 +122,5 @@ def test_fast_renderer_frames_in_arrays_are_each_envs_own_stacks():
         ended = one.step(actions)
         assert batch.step(actions) == ended
         scores.update(ended)
-        steps += 1
     lengths = [scores[index] for index in range(len(seeds))]
     assert len(set(lengths)) > 3 and max(lengths) > 50, lengths
