@@ -1,14 +1,14 @@
-"""pixel-ppo's update: KeypointCNN's textbook formula, its forward (the same function), and the crop.
+"""pixel-ppo's update: KeypointCNN's textbook formula, its dense forward, and its live window.
 
-KeypointCNN's forward folds the temperature into the second convolution's weights and runs the
-convolutions on channels_last frames; ``textbook: true`` computes the features as the formula
-reads (the maps scaled, torch's default layout). Values and gradients agree to fp32 rounding
-(tests/test_pixel_agent.py). ``crop_rows: [2, 21]`` reads only the rows that are ever drawn, a
-different network: 9 x 37 maps instead of 14 x 37 (it learned less: docs/pixel-agent-2026-12-22b/).
-This bench times one PPO update of pixel-ppo (16 envs x 32 steps of real fast-renderer frames, its
-10 epochs of batch 256, SB3's ``PPO.train``) on each side, each in a fresh spawned process
-(bench_heap's), the sides alternating over ``--rounds`` rounds, and gives each side's time over the
-first's.
+Three ways to compute the same function (values and gradients equal to fp32 rounding,
+tests/test_pixel_agent.py): ``textbook: true`` as the formula reads (the maps scaled, torch's
+default layout); ``window: false``, the dense forward (the temperature folded into the second
+convolution's weights, channels_last frames); and the default, which computes the maps only on the
+window of cells that see a drawn pixel, every other cell as a constant frame's
+(custom_policies/keypoint_window.py). This bench times one PPO update of pixel-ppo (16 envs x 32
+steps of real fast-renderer frames, its 10 epochs of batch 256, SB3's ``PPO.train``) on each side,
+each in a fresh spawned process (bench_heap's), the sides alternating over ``--rounds`` rounds, and
+gives each side's time over the first's.
 
 Run: .venv/bin/python bench/bench_keypoints.py --threads 2
 """
@@ -23,8 +23,8 @@ from bench_heap import update_s
 
 SIDES = {
     "textbook": ["policy.extractor_kwargs.textbook=true"],
-    "forward (pixel-ppo.yaml)": [],
-    "forward, rows 2-20": ["policy.extractor_kwargs.crop_rows=[2, 21]"],
+    "forward, dense": ["policy.extractor_kwargs.window=false"],
+    "forward, window (pixel-ppo.yaml)": [],
 }
 
 

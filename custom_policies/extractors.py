@@ -8,6 +8,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 from custom_policies.background import background_trunk
+from custom_policies.keypoint_window import windowed_soft_argmax
 
 
 def output_shape(module: nn.Module, input_shape: tuple[int, ...]) -> tuple[int, ...]:
@@ -134,9 +135,16 @@ class KeypointCNN(BaseFeaturesExtractor):
         oneDNN's kernels need no reorder, the soft-argmax reading the maps in that layout. The
         weights keep their layout, so SB3's initialisation draws the same values. bench_keypoints
         times both.
+    :param window: speed only: compute the maps only where the frames have something drawn, every
+        other cell as a constant frame's (:func:`custom_policies.keypoint_window.windowed_soft_argmax`):
+        the same function, values and gradients equal to fp32 rounding (tested). It applies to the
+        default trunk (frames mixed, map_stride 1, all rows, fp32); the others run dense.
     """
 
     mode_free = True  # its forward never reads self.training (custom_policies.lean)
+    # smaller batches (a rollout's 16 frames) run dense: the window's bookkeeping is a fixed cost a
+    # call, and the function is the same either way
+    window_min_batch = 64
 
     def __init__(
         self,
@@ -149,6 +157,7 @@ class KeypointCNN(BaseFeaturesExtractor):
         map_stride: int = 1,
         textbook: bool = False,
         crop_rows: tuple[int, int] | None = None,
+        window: bool = True,
     ) -> None:
         if precision not in ("fp32", "bf16"):
             raise ValueError(f"KeypointCNN precision must be fp32 or bf16, got {precision!r}")
@@ -163,6 +172,7 @@ class KeypointCNN(BaseFeaturesExtractor):
         self.per_frame = per_frame
         self.bf16 = precision == "bf16"
         self.textbook = textbook
+        self.window = window and not per_frame and map_stride == 1 and crop_rows is None and not self.bf16
         self.cnn = nn.Sequential(
             nn.Conv2d(1 if per_frame else frames, channels, kernel_size=max(3, stride), stride=stride),
             nn.ReLU(),
@@ -179,6 +189,8 @@ class KeypointCNN(BaseFeaturesExtractor):
         if self.textbook:
             return self.textbook_forward(observations)
         batch = observations.shape[0]
+        if self.window and batch >= self.window_min_batch:
+            return self._windowed(observations).reshape(batch, -1)
         observations = self._cnn_input(observations).contiguous(memory_format=th.channels_last)
         with th.autocast(observations.device.type, dtype=th.bfloat16, enabled=self.bf16):
             logits = self._scaled_maps(observations)
@@ -192,14 +204,29 @@ class KeypointCNN(BaseFeaturesExtractor):
             observations = observations.reshape(-1, 1, *observations.shape[2:])
         return observations
 
+    def _scaled_conv2(self) -> tuple[th.Tensor, th.Tensor | None]:
+        """Conv 2's weight and bias times ``exp(log_temperature)`` per map: the temperature folded in."""
+        conv2 = self.cnn[2]
+        assert isinstance(conv2, nn.Conv2d)
+        scale = self.log_temperature.exp()
+        return conv2.weight * scale[:, None, None, None], None if conv2.bias is None else conv2.bias * scale
+
     def _scaled_maps(self, observations: th.Tensor) -> th.Tensor:
         """``cnn(observations) * exp(log_temperature)`` per map, the scale applied to conv 2's weights."""
         conv1, relu, conv2 = self.cnn
         assert isinstance(conv2, nn.Conv2d)
-        scale = self.log_temperature.exp()
-        weight = conv2.weight * scale[:, None, None, None]
-        bias = None if conv2.bias is None else conv2.bias * scale
+        weight, bias = self._scaled_conv2()
         return th.conv2d(relu(conv1(observations)), weight, bias, conv2.stride, conv2.padding)
+
+    def _windowed(self, observations: th.Tensor) -> th.Tensor:
+        """(B, K, 2) features from the maps' live window (``window``)."""
+        conv1 = self.cnn[0]
+        assert isinstance(conv1, nn.Conv2d)
+        cols = int((self.grid[:, 1] == self.grid[0, 1]).sum())
+        weight, bias = self._scaled_conv2()
+        return windowed_soft_argmax(
+            observations, conv1, weight, bias, self.grid[:cols, 0], self.grid[::cols, 1]
+        )
 
     def soft_argmax(self, logits: th.Tensor) -> th.Tensor:
         """(B, K, H, W) logits, in either layout -> (B, K, 2): each map's expected (x, y) on the grid.

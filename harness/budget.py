@@ -32,7 +32,9 @@ def budget_callbacks(config: Experiment) -> tuple[int, list[BaseCallback]]:
         callbacks.append(StopOnScore(budget.stop_score))
     if stop := budget.eval_stop:
         callbacks.append(
-            StopOnEvalScore(config, stop.every, stop.episodes, stop.score, stop.consecutive, stop.keep_best)
+            StopOnEvalScore(
+                config, stop.every, stop.episodes, stop.score, stop.consecutive, stop.keep_best, stop.confirm
+            )
         )
     return total, callbacks
 
@@ -101,10 +103,17 @@ class PeriodicEval(BaseCallback):
         self.eval_seconds = 0.0
         self._next = self.every
 
-    def _evaluate(self) -> dict[str, float]:
+    def play(self, first: int, episodes: int) -> list[float]:
+        """Greedy scores of evaluation episodes ``first`` to ``first + episodes`` (their seeds are the
+        same at every evaluation), timed as evaluation."""
         begin = time.perf_counter()
-        scores = run_episodes(self.model, self.config, held_out_seeds(self.episodes, EVAL_SEED_BASE))
+        seeds = held_out_seeds(first + episodes, EVAL_SEED_BASE)[first:]
+        scores = run_episodes(self.model, self.config, seeds)
         self.eval_seconds += time.perf_counter() - begin
+        return scores
+
+    def _evaluate(self) -> dict[str, float]:
+        scores = self.play(0, self.episodes)
         result = {
             "timesteps": self.num_timesteps,
             "wall_s": time.perf_counter() - self._start - self.eval_seconds,
@@ -144,6 +153,10 @@ class StopOnEvalScore(PeriodicEval):
     :param keep_best: when the budget ends before the stop fires, load the policy parameters of the
         best evaluation (the latest of equal means) back, so that the run's model, its test and its
         saved model.zip are the best-evaluated policy rather than wherever training drifted last.
+    :param confirm: with ``keep_best``, an evaluation whose mean reaches the best so far plays
+        ``confirm`` more episodes (the next evaluation seeds), and competes with its mean over all
+        ``episodes + confirm``. The best of many short evaluations is biased up by their noise; a
+        confirmed best is not. The stop rule still reads the ``episodes``-episode means.
     """
 
     def __init__(
@@ -154,19 +167,32 @@ class StopOnEvalScore(PeriodicEval):
         score: float,
         consecutive: int = 1,
         keep_best: bool = False,
+        confirm: int = 0,
     ) -> None:
-        self.streak = 0
+        self.streak, self.confirm = 0, confirm
         self.best: tuple[dict[str, float], dict[str, th.Tensor]] | None = None  # (result, parameters)
         self.restored: dict[str, float] | None = None  # the evaluation whose parameters were loaded back
 
         def keep_training(result: dict[str, float], model: BaseAlgorithm) -> bool:
             self.streak = self.streak + 1 if result["mean"] >= score else 0
-            if keep_best and (self.best is None or result["mean"] >= self.best[0]["mean"]):
-                state = {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
-                self.best = (result, state)
+            if keep_best and (self.best is None or result["mean"] >= self._score(self.best[0])):
+                if confirm:
+                    more = self.play(self.episodes, confirm)
+                    result["confirmed"] = (result["mean"] * self.episodes + sum(more)) / (
+                        self.episodes + confirm
+                    )
+                    self.logger.record("eval/confirmed_score", result["confirmed"])
+                if self.best is None or self._score(result) >= self._score(self.best[0]):
+                    state = {k: v.detach().clone() for k, v in model.policy.state_dict().items()}
+                    self.best = (result, state)
             return self.streak < consecutive
 
         super().__init__(config, every, episodes, on_result=keep_training)
+
+    @staticmethod
+    def _score(result: dict[str, float]) -> float:
+        """What an evaluation competes with for the kept place: its confirmed mean where it has one."""
+        return result.get("confirmed", result["mean"])
 
     def _on_training_end(self) -> None:
         super()._on_training_end()
@@ -176,10 +202,16 @@ class StopOnEvalScore(PeriodicEval):
 
     def to_csv(self) -> str:
         """:meth:`PeriodicEval.to_csv` with a ``kept`` column: 1 on the evaluation whose parameters
-        the final model holds (the restored best, or the last)."""
+        the final model holds (the restored best, or the last); with ``confirm``, a ``confirmed``
+        column too: the mean over all the episodes of the evaluations that were confirmed."""
         if not self.results:
             return super().to_csv()
         kept = self.restored if self.restored is not None else self.results[-1]
         header, *rows = super().to_csv().splitlines()
         marked = [f"{row},{int(result is kept)}" for row, result in zip(rows, self.results, strict=True)]
-        return "\n".join([f"{header},kept", *marked]) + "\n"
+        header += ",kept"
+        if self.confirm:
+            header += ",confirmed"
+            confirmed = [f"{r['confirmed']:.2f}" if "confirmed" in r else "" for r in self.results]
+            marked = [f"{row},{value}" for row, value in zip(marked, confirmed, strict=True)]
+        return "\n".join([header, *marked]) + "\n"

@@ -48,13 +48,16 @@ class EvalStop:
     """Stop once ``episodes`` greedy evaluation episodes, every ``every`` env steps, average ``score``
     at ``consecutive`` evaluations in a row (1: the first one that does). With ``keep_best``, a run
     whose budget ends before the stop fires keeps the parameters of its best evaluation (the latest
-    of equals) instead of its last ones, as SB3's EvalCallback keeps best_model."""
+    of equals) instead of its last ones, as SB3's EvalCallback keeps best_model. With ``confirm``, an
+    evaluation that would be the new best first plays ``confirm`` more episodes, and competes with
+    the mean of all its episodes: a lucky ``episodes``-episode mean alone does not become the kept one."""
 
     every: int
     episodes: int
     score: float
     consecutive: int = 1
     keep_best: bool = False
+    confirm: int = 0
 
 
 @dataclass(frozen=True)
@@ -148,6 +151,7 @@ def _budget(section: Mapping[str, Any]) -> Budget:
             stop["score"],
             int(stop.get("consecutive", 1)),
             bool(stop.get("keep_best", False)),
+            int(stop.get("confirm", 0)),
         )
         if stop
         else None

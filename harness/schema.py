@@ -135,15 +135,17 @@ SECTION_RULES: dict[str, dict[str, Rule]] = {
                     isinstance(v, dict)
                     and {"every", "episodes", "score"}
                     <= set(v)
-                    <= {"every", "episodes", "score", "consecutive", "keep_best"}
+                    <= {"every", "episodes", "score", "consecutive", "keep_best", "confirm"}
                     and all(is_number(x) and x > 0 for k, x in v.items() if k != "keep_best")
                     and _positive_int(v.get("consecutive", 1))
                     and isinstance(v.get("keep_best", False), bool)
+                    and ("confirm" not in v or (_positive_int(v["confirm"]) and v.get("keep_best") is True))
                 )
             ),
             "null or {every: env steps, episodes: N, score: S, consecutive: K (optional, default 1), "
-            "keep_best: true|false (optional)} (stop once K greedy evaluations in a row reach S; "
-            "keep_best: a run that never stops keeps its best-evaluated parameters)",
+            "keep_best: true|false (optional), confirm: M (optional, with keep_best)} (stop once K "
+            "greedy evaluations in a row reach S; keep_best: a run that never stops keeps its "
+            "best-evaluated parameters; confirm: a would-be best plays M more episodes first)",
         ),
     },
     "test": {

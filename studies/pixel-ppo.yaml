@@ -1,5 +1,5 @@
 # The pixel agent (pixel-ppo): PPO on 4 stacked 30x75 fast-renderer frames. A trial is one run of
-# the row's own budget (2.8e5 steps, about 15 min on 2 threads), so a study costs hours: run it in
+# the row's own budget (4.5e5 steps, about 12 min on 2 threads), so a study costs hours: run it in
 # the background with --storage docs/studies/pixel-ppo/journal.log, and resume it across sessions.
 # The space is what moved the row in its first runs (docs/pixel-agent-2026-12-14/explore): the
 # entropy bonus, the learning rate and the size and reuse of each update.
@@ -7,7 +7,7 @@ method: sb3-ppo
 base: pixel-ppo
 trial:
   budget:
-    timesteps: 280000
+    timesteps: 450000
     eval_stop: {every: 10000, episodes: 10, score: 500, consecutive: 3, keep_best: true}
   eval_every: 20000
   eval_episodes: 10

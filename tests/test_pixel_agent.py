@@ -38,17 +38,33 @@ def test_keypoints_are_the_soft_argmax_of_each_feature_map():
     assert th.allclose(cnn.soft_argmax(maps * 0.0), th.zeros(1, 3, 2), atol=1e-6)  # flat: the centre
 
 
-@pytest.mark.parametrize(
-    "kwargs", [{}, {"map_stride": 2}, {"per_frame": True, "keypoints": 4}, {"crop_rows": (2, 21)}]
-)
-def test_keypoint_forward_equals_the_textbook_formula_in_values_and_gradients(kwargs):
-    """forward (temperature folded into conv 2's weights, channels_last frames) computes the same
-    function as textbook_forward (the maps scaled, default layout): in float64 the features and every
-    parameter's gradient agree to 1e-9, and in fp32 each side is as far from float64's values as fp32
-    rounding puts the textbook side, give or take 10x."""
-    space = spaces.Box(0, 1, (4, 30, 75), np.uint8)
-    frames = (th.rand(6, 4, 30, 75, generator=th.Generator().manual_seed(1)) > 0.1).double()
-    weights = th.randn(6, KeypointCNN(space, **kwargs).features_dim, generator=th.Generator().manual_seed(2))
+def _cartpole_stacks() -> th.Tensor:
+    """Real pixel-ppo observations: 10 random-action steps of its 16 fast-renderer envs (so stacks
+    with VecFrameStack's zero frames after each reset), and the cart still at each end of the track
+    and at the centre, the pole at either limit, 4 times the same frame: (166, 4, 30, 75)."""
+    from harness.envs import make_vec_env
+    from harness.fast_render import Geometry, renderer
+
+    venv = make_vec_env(load_experiment("pixel-ppo"), 0)
+    venv.reset()
+    rng = np.random.default_rng(0)
+    stacks = [venv.step(rng.integers(0, 2, size=16))[0] for _ in range(10)]
+    venv.close()
+    states = np.array([[x, 0.0, theta, 0.0] for x in (-2.39, 0.0, 2.39) for theta in (-0.2, 0.2)])
+    frames = renderer(8, 160, Geometry())(states)
+    stacks.append(np.repeat(frames, 4, axis=1))
+    return th.tensor(np.concatenate(stacks), dtype=th.float64)
+
+
+def _assert_forward_is_the_textbook_formula(kwargs: dict, frames: th.Tensor) -> None:
+    """In float64 forward's features and every parameter's gradient agree with textbook_forward's to
+    1e-9, and in fp32 forward is within 10x of the textbook side's own distance from float64, or 1e-5
+    of the largest value: gradients sum a batch's worth of terms in another order (on 166 real stacks
+    the dense forward's fp32 gradient of conv 2's bias, which is 0, came out 17x the textbook's)."""
+    space = spaces.Box(0, 1, tuple(frames.shape[1:]), np.uint8)
+    weights = th.randn(
+        len(frames), KeypointCNN(space, **kwargs).features_dim, generator=th.Generator().manual_seed(2)
+    )
     sides = {}
     for dtype in (th.float32, th.float64):
         th.manual_seed(0)
@@ -73,7 +89,56 @@ def test_keypoint_forward_equals_the_textbook_formula_in_values_and_gradients(kw
         )
         assert float((ours - truth).abs().max()) <= 1e-9 * scale
         rounding = float((theirs32.double() - truth).abs().max())
-        assert float((ours32.double() - truth).abs().max()) <= 10 * rounding + 1e-7 * scale
+        assert float((ours32.double() - truth).abs().max()) <= 10 * rounding + 1e-5 * scale
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"window": False}, {"map_stride": 2}, {"per_frame": True, "keypoints": 4}, {"crop_rows": (2, 21)}],
+)
+def test_keypoint_forward_equals_the_textbook_formula_in_values_and_gradients(kwargs):
+    """forward (temperature folded into conv 2's weights, channels_last frames, and by default the
+    live window) computes the same function as textbook_forward (the maps scaled, default layout), on
+    frames with pixels everywhere (a window as big as the map): 80 frames, so the window applies."""
+    frames = (th.rand(80, 4, 30, 75, generator=th.Generator().manual_seed(1)) > 0.1).double()
+    _assert_forward_is_the_textbook_formula(kwargs, frames)
+
+
+def test_the_live_window_is_the_textbook_formula_on_cartpole_stacks():
+    """On real stacks (zero frames after resets, the cart at either end of the track) the windowed
+    forward is the textbook formula too, and so is the dense forward (``window=False``)."""
+    frames = _cartpole_stacks()
+    for kwargs in ({}, {"window": False}):
+        _assert_forward_is_the_textbook_formula(kwargs, frames)
+
+
+def test_the_live_window_holds_every_cell_a_drawn_pixel_reaches_and_is_a_fraction_of_the_map():
+    """Every map cell whose logits differ from those of its stack's constant frame (each frame
+    filled with its top-left pixel) lies in live_window's window, and on real stacks that window is
+    under a quarter of the 14 x 37 map. The window is on by default, and off for the trunks it does
+    not cover."""
+    from custom_policies.keypoint_window import live_window
+
+    frames = _cartpole_stacks().float()
+    space = spaces.Box(0, 1, (4, 30, 75), np.uint8)
+    th.manual_seed(0)
+    cnn = KeypointCNN(space)
+    with th.no_grad():
+        maps = cnn._scaled_maps(frames)
+        constant = cnn._scaled_maps(frames[:, :, :1, :1].expand_as(frames))
+    window = live_window(frames, 3, 2, 14, 37)
+    changed = (maps != constant).any(1)  # (B, 14, 37)
+    in_rows = (th.arange(14) >= window.top) & (th.arange(14) < window.bottom)
+    in_cols = (th.arange(37)[None] >= window.left[:, None]) & (
+        th.arange(37)[None] < window.left[:, None] + window.span
+    )
+    assert changed.flatten(1).any(1).all()
+    assert not (changed & ~(in_rows[None, :, None] & in_cols[:, None, :])).any()
+    cells = (window.bottom - window.top) * window.span
+    assert cells <= 0.25 * 14 * 37, (window.top, window.bottom, window.span)
+    assert (frames[:, :3] == 0).all(3).all(2).any()  # some stacks hold VecFrameStack's zero frames
+    assert cnn.window and not KeypointCNN(space, window=False).window
+    assert not KeypointCNN(space, map_stride=2).window and cnn.window_min_batch == 64
 
 
 def test_keypoint_maps_of_stride_2_are_a_quarter_the_size_and_keep_positions_between_cells():

@@ -253,7 +253,7 @@ def test_keep_best_leaves_the_model_of_the_best_evaluation_when_the_stop_never_f
     from harness.safe_load import load_model
     from harness.train import train
 
-    def trained(keep_best: str) -> tuple[list[dict[str, str]], float]:
+    def trained(keep_best: str, confirm: str = "") -> tuple[list[dict[str, str]], float]:
         config = load_experiment(
             "ddqn-initial",
             [
@@ -262,14 +262,14 @@ def test_keep_best_leaves_the_model_of_the_best_evaluation_when_the_stop_never_f
                 "budget.episodes=null",
                 "budget.timesteps=3000",
                 "budget.stop_score=null",
-                f"budget.eval_stop={{every: 250, episodes: 2, score: 500, keep_best: {keep_best}}}",
+                f"budget.eval_stop={{every: 250, episodes: 2, score: 500, keep_best: {keep_best}{confirm}}}",
             ],
         )
-        run_dir = train(config, 0, tmp_path / keep_best, progress_bar=False)
+        run_dir = train(config, 0, tmp_path / f"{keep_best}{len(confirm)}", progress_bar=False)
         with open(run_dir / "evaluations.csv", newline="") as handle:
             evaluations = list(csv.DictReader(handle))
         model = load_model(config, run_dir / "model.zip")  # what the test and the user get
-        again = run_episodes(model, config, held_out_seeds(2, EVAL_SEED_BASE))
+        again = run_episodes(model, config, held_out_seeds(5 if confirm else 2, EVAL_SEED_BASE))
         return evaluations, sum(again) / len(again)
 
     evaluations, kept_mean = trained("true")
@@ -281,8 +281,21 @@ def test_keep_best_leaves_the_model_of_the_best_evaluation_when_the_stop_never_f
     evaluations, last_mean = trained("false")
     assert [float(row["mean"]) for row in evaluations] == means  # keeping costs the training nothing
     assert last_mean == means[-1] and evaluations[-1]["kept"] == "1"
-    with pytest.raises(HarnessError, match="budget.eval_stop must be"):
-        load_experiment("dqn-zoo", ["budget.eval_stop={every: 1000, episodes: 10, score: 500, keep_best: 1}"])
+
+    # confirm: a would-be best plays 3 more episodes, and the kept one is the best over all 5
+    evaluations, kept_mean = trained("true", ", confirm: 3")
+    assert [float(row["mean"]) for row in evaluations] == means  # confirming costs the training nothing
+    confirmed = [row for row in evaluations if row["confirmed"]]
+    assert confirmed[0] is evaluations[0] and len(confirmed) < len(evaluations)
+    for index, row in enumerate(evaluations):  # confirmed exactly where the 2-episode mean reached the best
+        before = [float(r["confirmed"]) for r in evaluations[:index] if r["confirmed"]]
+        assert bool(row["confirmed"]) == (not before or float(row["mean"]) >= max(before))
+    kept = [row for row in evaluations if row["kept"] == "1"]
+    assert len(kept) == 1 and float(kept[0]["confirmed"]) == max(float(r["confirmed"]) for r in confirmed)
+    assert kept_mean == pytest.approx(float(kept[0]["confirmed"]), abs=0.005)  # all 5 episodes, replayed
+    for bad in ("keep_best: 1", "confirm: 3", "keep_best: true, confirm: 0", "keep_best: true, confirm: 1.5"):
+        with pytest.raises(HarnessError, match="budget.eval_stop must be"):
+            load_experiment("dqn-zoo", [f"budget.eval_stop={{every: 1000, episodes: 10, score: 500, {bad}}}"])
 
 
 def test_enqueued_trials_are_validated_whatever_their_value():

@@ -6,14 +6,18 @@
 # things are; actor and critic share it (separate trunks learned nothing in 50k steps, measured).
 # PPO settings are rl-zoo3's CartPole-v1 PPO (gamma 0.98, GAE 0.8, lr lin_1e-3, clip lin_0.2) with
 # 16 envs x 32 steps and 10 epochs of batch 256 (zoo: 8 x 32, 20 epochs), and the paper's PPO
-# reward (0 on termination). It stops after three evaluations in a row of 10 greedy episodes at 500
-# and otherwise keeps its best-evaluated parameters. Its test is also played on pygame's frames
+# reward (0 on termination), over 4.5e5 steps: the trunk's maps are computed only where the frames
+# have something drawn (KeypointCNN's window, the same function), which buys 4.5e5 steps in the 15
+# minutes that bought 2.8e5. It stops after three evaluations in a row of 10 greedy episodes at 500
+# and otherwise keeps its best-evaluated parameters, where an evaluation that would be the best
+# first plays 30 more episodes and competes with its 40-episode mean (confirm: the best of 45
+# noisy 10-episode means is biased up; seed 0 kept a 489.8 that tested 393.81). Its test is also played on pygame's frames
 # (test-pygame.json; harness.evaluate --renderer pygame).
 description: SB3 PPO, keypoint CNN on 4 stacked 30x75 binarised frames (fast renderer), 16 envs
 method: sb3-ppo
 paper_score: null
 group: comparison
-estimate_s: 900           # seconds a run, 2 torch threads, this 2-core machine
+estimate_s: 720           # seconds a run, 2 torch threads, this 2-core machine
 env:
   id: CartPole-v1
   terminal_reward: 0
@@ -36,8 +40,8 @@ algo:
   ent_coef: 0.01
   vf_coef: 0.5
 budget:
-  timesteps: 280000
-  eval_stop: {every: 10000, episodes: 10, score: 500, consecutive: 3, keep_best: true}
+  timesteps: 450000
+  eval_stop: {every: 10000, episodes: 10, score: 500, consecutive: 3, keep_best: true, confirm: 30}
 test:
   episodes: 100
   batch: 25                   # 25 test episodes side by side
