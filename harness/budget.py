@@ -103,7 +103,7 @@ class PeriodicEval(BaseCallback):
         self.eval_seconds = 0.0
         self._next = self.every
 
-    def play(self, first: int, episodes: int) -> list[float]:
+    def play(self, first: int, episodes: int) -> list[int]:
         """Greedy scores of evaluation episodes ``first`` to ``first + episodes`` (their seeds are the
         same at every evaluation), timed as evaluation."""
         begin = time.perf_counter()
