@@ -53,12 +53,6 @@ def _span(drawn: th.Tensor, kernel: int, stride: int, cells: int) -> tuple[th.Te
     return th.where(anything, low, 0), th.where(anything, high, 0)
 
 
-def _columns(tensor: th.Tensor, start: th.Tensor, width: int) -> th.Tensor:
-    """(B, C, H, W) -> (B, C, H, width): each sample's columns from its own ``start``."""
-    index = (start[:, None] + th.arange(width, device=tensor.device))[:, None, None, :]
-    return th.gather(tensor, 3, index.expand(*tensor.shape[:3], width))
-
-
 class Window(NamedTuple):
     """The map cells computed: rows ``top`` to ``bottom`` (exclusive) for the whole batch, and
     columns ``left`` to ``left + span`` (exclusive), ``left`` a (B,) tensor."""

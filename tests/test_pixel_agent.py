@@ -94,7 +94,14 @@ def _assert_forward_is_the_textbook_formula(kwargs: dict, frames: th.Tensor) -> 
 
 @pytest.mark.parametrize(
     "kwargs",
-    [{}, {"window": False}, {"map_stride": 2}, {"per_frame": True, "keypoints": 4}, {"crop_rows": (2, 21)}],
+    [
+        {},
+        {"window": False},
+        {"stride": 4},
+        {"map_stride": 2},
+        {"per_frame": True, "keypoints": 4},
+        {"crop_rows": (2, 21)},
+    ],
 )
 def test_keypoint_forward_equals_the_textbook_formula_in_values_and_gradients(kwargs):
     """forward (temperature folded into conv 2's weights, channels_last frames, and by default the
@@ -106,9 +113,10 @@ def test_keypoint_forward_equals_the_textbook_formula_in_values_and_gradients(kw
 
 def test_the_live_window_is_the_textbook_formula_on_cartpole_stacks():
     """On real stacks (zero frames after resets, the cart at either end of the track) the windowed
-    forward is the textbook formula too, and so is the dense forward (``window=False``)."""
+    forward is the textbook formula too (with conv 1 at stride 2, and at stride 4 with 4x4 patches),
+    and so is the dense forward (``window=False``)."""
     frames = _cartpole_stacks()
-    for kwargs in ({}, {"window": False}):
+    for kwargs in ({}, {"window": False}, {"stride": 4}):
         _assert_forward_is_the_textbook_formula(kwargs, frames)
 
 
