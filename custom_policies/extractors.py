@@ -179,6 +179,7 @@ class KeypointCNN(BaseFeaturesExtractor):
             nn.Conv2d(channels, keypoints, kernel_size=3, padding=1, stride=map_stride),
         )
         _, rows, cols = output_shape(self.cnn, (1 if per_frame else frames, rows, cols))
+        self.map_cols = cols  # the grid's first map_cols cells are its top row (the window's xs)
         self.log_temperature = nn.Parameter(th.zeros(keypoints))
         xs, ys = th.linspace(-1.0, 1.0, cols), th.linspace(-1.0, 1.0, rows)
         grid = th.stack((xs.repeat(rows), ys.repeat_interleave(cols)), 1)
@@ -222,7 +223,7 @@ class KeypointCNN(BaseFeaturesExtractor):
         """(B, K, 2) features from the maps' live window (``window``)."""
         conv1 = self.cnn[0]
         assert isinstance(conv1, nn.Conv2d)
-        cols = int((self.grid[:, 1] == self.grid[0, 1]).sum())
+        cols = self.map_cols
         weight, bias = self._scaled_conv2()
         return windowed_soft_argmax(
             observations, conv1, weight, bias, self.grid[:cols, 0], self.grid[::cols, 1]
