@@ -11,7 +11,7 @@ INSTALL_LOCKED = $(PY) -m pip install -q -r $(LOCK) && $(PY) -m pip install -q -
 INSTALL_FREE = $(PY) -m pip install -q -e ".[$(EXTRAS)]"
 export SDL_VIDEODRIVER ?= dummy
 
-.PHONY: install lock test lint format postgres reproduce report tensorboard tune dashboard bench bench-extra bench-pixels bench-seeds clean
+.PHONY: install lock test test-fast lint format postgres reproduce report tensorboard tune dashboard bench bench-extra bench-pixels bench-seeds clean
 
 $(VENV)/.installed: pyproject.toml $(wildcard $(LOCK))
 	test -x $(PY) || python3 -m venv $(VENV)
@@ -43,8 +43,13 @@ postgres:
 	      apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq postgresql >/dev/null; \
 	    else echo "postgresql missing and not installable here: its tests will skip"; fi; }
 
+# The whole suite (what CI runs), and all but the tests marked slow (training runs, subprocesses,
+# clusters: `pytest -m slow` lists them) in under 2 minutes.
 test: lint postgres
 	$(PY) -m pytest
+
+test-fast: install postgres
+	$(PY) -m pytest -m "not slow" -q
 
 # The paper's whole comparison (README): every experiment x seeds, resumable, then results/.
 reproduce: install
@@ -82,26 +87,26 @@ $(BENCH_EXTRA)/.installed: $(VENV)/.installed
 bench-extra: $(BENCH_EXTRA)/.installed
 
 bench: install
-	$(PY) bench/bench_dqn.py
-	$(PY) bench/bench_step_parts.py
-	$(PY) bench/bench_flat_adam.py
-	$(PY) bench/bench_test.py
-	$(PY) bench/bench_speedup.py
-	$(PY) bench/bench_ppo.py
-	$(PY) bench/bench_tune.py
-	$(PY) bench/bench_journal.py
-	$(PY) bench/bench_pixels.py
-	$(PY) bench/bench_heap.py --variant policy.extractor_kwargs.map_stride=2
-	$(PY) bench/bench_keypoints.py
+	$(PY) -m bench.bench_dqn
+	$(PY) -m bench.bench_step_parts
+	$(PY) -m bench.bench_flat_adam
+	$(PY) -m bench.bench_test
+	$(PY) -m bench.bench_speedup
+	$(PY) -m bench.bench_ppo
+	$(PY) -m bench.bench_tune
+	$(PY) -m bench.bench_journal
+	$(PY) -m bench.bench_pixels
+	$(PY) -m bench.bench_heap --variant policy.extractor_kwargs.map_stride=2
+	$(PY) -m bench.bench_keypoints
 
 bench-pixels: install
-	$(PY) bench/bench_pixels.py
-	$(PY) bench/bench_heap.py --variant policy.extractor_kwargs.map_stride=2
-	$(PY) bench/bench_keypoints.py
+	$(PY) -m bench.bench_pixels
+	$(PY) -m bench.bench_heap --variant policy.extractor_kwargs.map_stride=2
+	$(PY) -m bench.bench_keypoints
 
-# Issue 12's seeds bar, interleaved (about 90 min on 2 cores): not part of `make bench`.
+# The seeds bar, interleaved (about 90 min on 2 cores): not part of `make bench`.
 bench-seeds: install
-	$(PY) bench/bench_seeds.py --out $(or $(OUT),bench-seeds-out)
+	$(PY) -m bench.bench_seeds --out $(or $(OUT),bench-seeds-out)
 
 clean:
 	rm -rf $(VENV) $(BENCH_EXTRA) .pytest_cache .ruff_cache

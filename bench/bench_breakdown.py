@@ -5,28 +5,32 @@ of SB3's off-policy loop: train() (the gradient steps), collect_rollouts() (the 
 choice, replay add, callbacks, logging) and within it _sample_action() (epsilon-greedy and the
 Q-network's forward pass); the rest is learn()'s own loop. Each tree runs in a fresh process with
 one torch thread, alternating, --rounds times; medians are printed.
-Run: .venv/bin/python bench/bench_breakdown.py --steps 6000 --rounds 3
+Run: .venv/bin/python -m bench.bench_breakdown --steps 6000 --rounds 3
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
-import statistics
 import subprocess
 import sys
 from pathlib import Path
 
-from worktree import BEFORE_SPEED_WORK, ROOT, checkout
+from bench.common import BEFORE_SPEED_WORK, ROOT, alternate, checkout, medians
 
 MEASURE = r"""
 import collections, json, sys, tempfile, time
 from pathlib import Path
 import torch as th
 th.set_num_threads(1)
-from harness.config import load_experiment
-from harness.train import train
+try:
+    from harness.config.experiment import load_experiment
+    from harness.training.train import train
+except ModuleNotFoundError:  # a tree from before harness's sub-packages
+    from harness.config import load_experiment
+    from harness.train import train
 from custom_policies.dqn.dqn import PaperDQN
 spent = collections.defaultdict(float)
 def timed(name):
@@ -76,15 +80,14 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3, help="runs of each tree, alternating (default 3)")
     args = parser.parse_args()
     with checkout(args.baseline) as baseline:
-        trees = [("this tree", ROOT), (args.baseline, baseline)]
-        results: dict[str, list[dict[str, float]]] = {label: [] for label, _ in trees}
-        for round_ in range(args.rounds):
-            for label, tree in trees if round_ % 2 == 0 else trees[::-1]:
-                results[label].append(measure(tree, args.steps))
+        trees = {"this tree": ROOT, args.baseline: baseline}
+        sides = {label: functools.partial(measure, tree, args.steps) for label, tree in trees.items()}
+        results = alternate(sides, args.rounds)
     print(f"ms per env step, ddqn-initial, {args.steps} steps (median of {args.rounds}), one torch thread:")
     print(f"  {'tree':<10} {'total':>7} {'train':>7} {'collect':>8} {'(action)':>9} {'other':>7}")
     for label, runs in results.items():
-        part = {key: statistics.median(r[key] for r in runs) * 1e3 / args.steps for key in runs[0]}
+        middle = medians({key: [r[key] for r in runs] for key in runs[0]})
+        part = {key: value * 1e3 / args.steps for key, value in middle.items()}
         other = part["total"] - part["train"] - part["collect_rollouts"]
         print(
             f"  {label:<10} {part['total']:7.3f} {part['train']:7.3f} {part['collect_rollouts']:8.3f} "

@@ -1,4 +1,4 @@
-"""``python bench/bench_cluster.py``: make reproduce's wall time locally and on a loopback Ray cluster.
+"""``python -m bench.bench_cluster``: make reproduce's wall time locally and on a loopback Ray cluster.
 
 Starts a Ray head (no CPUs: the driver's) and two 1-CPU worker nodes on 127.0.0.1 with Ray's
 ``ray.cluster_utils.Cluster`` (``ray start`` refuses extra nodes on loopback),
@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from bench.common import medians
 
 
 def reproduce(base: Path, *args: str) -> float:
@@ -58,8 +59,8 @@ def main() -> int:
                     reproduce(Path(tmp) / str(index), "--pixel-seeds", "0", *extra)
                 )
                 print(f"{name}: {walls[name][-1]:.1f} s", flush=True)
-        local = statistics.median(walls[f"{args.experiment} x 5, local"])
-        on_ray = statistics.median(walls[f"{args.experiment} x 5, ray"])
+        middle = medians(walls)
+        local, on_ray = middle[f"{args.experiment} x 5, local"], middle[f"{args.experiment} x 5, ray"]
         print(f"{args.experiment} x 5: ray / local = {on_ray / local:.3f} (goal <= 1.10)")
     finally:
         cluster.shutdown()

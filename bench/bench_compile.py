@@ -4,7 +4,7 @@
 Each line is a fresh process with one torch thread: the model fills its replay buffer (no training),
 then its first gradient step is timed (compiling), then 500 more. Cold uses a new, empty
 TORCHINDUCTOR_CACHE_DIR; warm reuses the one the cold run filled.
-Run: .venv/bin/python bench/bench_compile.py --experiments ddqn-initial dqn-v2
+Run: .venv/bin/python -m bench.bench_compile --experiments ddqn-initial dqn-v2
 """
 
 from __future__ import annotations
@@ -16,16 +16,16 @@ import subprocess
 import sys
 import tempfile
 
-from worktree import ROOT
+from bench.common import ROOT
 
 MEASURE = r"""
 import json, sys, time
 import torch as th
 th.set_num_threads(1)
 from stable_baselines3.common.logger import configure
-from harness.build import build_model
-from harness.config import load_experiment
-from harness.envs import make_vec_env
+from harness.training.build import build_model
+from harness.config.experiment import load_experiment
+from harness.envs.make import make_vec_env
 config = load_experiment(sys.argv[1], [f"algo.compile={sys.argv[2]}", "algo.learning_starts=1000000"])
 model = build_model(config, make_vec_env(config, 0), 0)
 model.set_logger(configure(None, []))

@@ -13,22 +13,24 @@ Rows:
 - sb3: stable_baselines3.DQN, MlpPolicy, same settings (TensorBoard log and model.zip, as a run);
 - sbx: SBX's DQN (JAX), same settings, from the bench-only install in .bench-extra/ (`make
   bench-extra`); skipped, with a message, where that install is missing.
-Goals (issue 12): harness >= 2.0x SB3 and >= 1.7x SBX.
-Run: make bench   (or .venv/bin/python bench/bench_dqn.py --steps 6000 --rounds 3)
+Goal: harness >= 2.0x SB3 and >= 1.7x SBX.
+Run: make bench   (or .venv/bin/python -m bench.bench_dqn --steps 6000 --rounds 3)
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from bench.common import ROOT, alternate, medians, ratios
+
 BENCH_EXTRA = ROOT / ".bench-extra"  # sbx-rl, jax, flax, optax: never in the main install
 SETTINGS = {
     "learning_rate": 2.5e-4,
@@ -44,8 +46,8 @@ SIDES = ("harness", "harness compile", "sb3", "sbx")
 
 
 def harness_rate(steps: int, seed: int, compile_step: bool) -> float:
-    from harness.config import load_experiment
-    from harness.train import train
+    from harness.config.experiment import load_experiment
+    from harness.training.train import train
 
     overrides = ["budget.episodes=null", f"budget.timesteps={steps}", "budget.stop_score=null"]
     config = load_experiment("ddqn-initial", [*overrides, f"algo.compile={str(compile_step).lower()}"])
@@ -60,8 +62,8 @@ def sb3_rate(steps: int, seed: int) -> float:
     from stable_baselines3 import DQN
     from stable_baselines3.common.logger import configure
 
-    from harness.config import load_experiment
-    from harness.envs import make_vec_env
+    from harness.config.experiment import load_experiment
+    from harness.envs.make import make_vec_env
 
     env = make_vec_env(load_experiment("ddqn-initial"), seed)
     with tempfile.TemporaryDirectory() as tmp:
@@ -80,8 +82,8 @@ def sbx_rate(steps: int, seed: int) -> float:
     from sbx import DQN
     from stable_baselines3.common.logger import configure
 
-    from harness.config import load_experiment
-    from harness.envs import make_vec_env
+    from harness.config.experiment import load_experiment
+    from harness.envs.make import make_vec_env
 
     env = make_vec_env(load_experiment("ddqn-initial"), seed)
     with tempfile.TemporaryDirectory() as tmp:
@@ -126,7 +128,8 @@ def run_side(side: str, steps: int, seed: int) -> float:
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(BENCH_EXTRA), env.get("PYTHONPATH")]))
         env.setdefault("JAX_PLATFORMS", "cpu")
         env.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1")
-    command = [sys.executable, __file__, "--measure", side, "--steps", str(steps), "--seed", str(seed)]
+    command = [sys.executable, "-m", "bench.bench_dqn", "--measure", side, "--steps", str(steps)]
+    command += ["--seed", str(seed)]
     done = subprocess.run(command, env=env, cwd=ROOT, capture_output=True, text=True, check=False)
     if done.returncode != 0:
         raise SystemExit(f"{side} measurement failed:\n{done.stderr[-2000:]}")
@@ -151,17 +154,21 @@ def main() -> None:
         sides.remove("sbx")
     for side in sides:  # warm-up: the compile cache, the OS file cache, JAX's first-call costs
         run_side(side, 1500, seed=99)
-    rates: dict[str, list[float]] = {side: [] for side in sides}
-    for round_ in range(args.rounds):
-        for side in sides if round_ % 2 == 0 else sides[::-1]:
-            rate = run_side(side, args.steps, seed=round_)
-            rates[side].append(rate)
-            print(f"round {round_}: {side:<13} {rate:7.1f} steps/s", flush=True)
-    medians = {side: statistics.median(values) for side, values in rates.items()}
+
+    def measured(side: str) -> Callable[[], float]:
+        seeds = itertools.count()  # a side's measurement k runs in round k, with seed k
+        return lambda: run_side(side, args.steps, seed=next(seeds))
+
+    def show(round_: int, side: str, rate: float) -> None:
+        print(f"round {round_}: {side:<13} {rate:7.1f} steps/s", flush=True)
+
+    rates = alternate({side: measured(side) for side in sides}, args.rounds, each=show)
+    middle = medians(rates)
+    over = {base: ratios(middle, base) for base in ("sb3", "sbx") if base in middle}
     print(f"median env steps/s over {args.rounds} rounds of {args.steps} steps, one torch thread:")
-    for side, median in medians.items():
-        ratios = [f"{median / medians[base]:.3f}x {base}" for base in ("sb3", "sbx") if base in medians]
-        print(f"  {side:<13} {median:7.1f}   {', '.join(ratios)}")
+    for side, median in middle.items():
+        shown = [f"{over[base][side]:.3f}x {base}" for base in over]
+        print(f"  {side:<13} {median:7.1f}   {', '.join(shown)}")
     print("goals: harness >= 2.0x sb3, >= 1.7x sbx")
 
 

@@ -7,22 +7,22 @@ the fresh gradients into its flat buffer, then updates every tensor at once) and
 (tensor by tensor), alternating the sides over ``--rounds`` rounds in this one process, one torch
 thread. Prints microseconds a step (median over the rounds) and the ratio FlatAdam / torch. The
 backward itself is not timed: it is the same on both sides.
-Run: .venv/bin/python bench/bench_flat_adam.py
+Run: .venv/bin/python -m bench.bench_flat_adam
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import os
-import statistics
 
 import torch as th
-from bench_step_parts import per_call
 
-from custom_policies.optimizers import FlatAdam
-from harness.build import build_model
-from harness.config import load_experiment
-from harness.envs import make_vec_env
+from bench.common import alternate, medians, per_call
+from custom_policies.speed.adam import FlatAdam
+from harness.config.experiment import load_experiment
+from harness.envs.make import make_vec_env
+from harness.training.build import build_model
 
 
 def shapes_of(experiment: str) -> tuple[list[tuple[int, ...]], dict[str, float]]:
@@ -69,12 +69,16 @@ def main() -> None:
     print("{:12s} {:>7s} {:>8s} {:>11s} {:>9s} {:>6s}".format(*header))
     for experiment in args.only:
         shapes, settings = shapes_of(experiment)
-        times: dict[str, list[float]] = {"flat": [], "torch": []}
-        for round_ in range(args.rounds):
-            sides = [("flat", FlatAdam), ("torch", th.optim.Adam)]
-            for name, optimizer_class in sides if round_ % 2 == 0 else sides[::-1]:
-                times[name].append(per_step(optimizer_class, shapes, settings, args.steps))
-        flat, torchs = statistics.median(times["flat"]), statistics.median(times["torch"])
+        sides: dict[str, type[th.optim.Optimizer]] = {"flat": FlatAdam, "torch": th.optim.Adam}
+        times = alternate(
+            {
+                name: functools.partial(per_step, cls, shapes, settings, args.steps)
+                for name, cls in sides.items()
+            },
+            args.rounds,
+        )
+        middle = medians(times)
+        flat, torchs = middle["flat"], middle["torch"]
         count = sum(th.Size(s).numel() for s in shapes)
         print(f"{experiment:12s} {len(shapes):7d} {count:8d} {flat:11.1f} {torchs:9.1f} {flat / torchs:6.3f}")
 

@@ -1,19 +1,20 @@
-"""glibc's kept heap (custom_policies.memory.keep_freed_memory) against its default, per pixel trunk.
+"""glibc's kept heap (custom_policies.speed.memory.keep_freed_memory) against its default, per pixel trunk.
 
 keep_freed_memory serves large blocks from the heap and keeps freed ones, which pays for the paper
 CNN's batches of hundreds of MB. This bench times what it does to the other pixel trunks' update:
 one PPO update of pixel-ppo (16 envs x 32 steps of real fast-renderer frames, its 10 epochs of
 batch 256, SB3's ``PPO.train``) with pixel-ppo's trunk as the YAML gives it and with any ``--set``
 variants, each side in a fresh spawned process (the allocator setting is process-wide), the sides
-alternating over ``--rounds`` rounds. harness.train keeps the heap only for trunks that say
-``heap_batches`` (the paper CNN).
+alternating over ``--rounds`` rounds (ABBA: each round runs the last one's order reversed).
+harness.train keeps the heap only for trunks that say ``heap_batches`` (the paper CNN).
 
-Run: .venv/bin/python bench/bench_heap.py --threads 2 [--variant policy.extractor_kwargs.map_stride=2]
+Run: .venv/bin/python -m bench.bench_heap --threads 2 [--variant policy.extractor_kwargs.map_stride=2]
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import multiprocessing as mp
 import os
 import statistics
@@ -22,7 +23,8 @@ import time
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 import torch as th
-from bench_pixels import median_in_fresh_process
+
+from bench.common import alternate, median_in_fresh_process
 
 
 def _update_times(overrides: list[str], heap: bool, updates: int, threads: int, out: mp.Queue) -> None:
@@ -30,10 +32,10 @@ def _update_times(overrides: list[str], heap: bool, updates: int, threads: int, 
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.logger import Logger
 
-    from custom_policies.memory import keep_freed_memory
-    from harness.build import build_model
-    from harness.config import load_experiment
-    from harness.envs import make_vec_env
+    from custom_policies.speed.memory import keep_freed_memory
+    from harness.config.experiment import load_experiment
+    from harness.envs.make import make_vec_env
+    from harness.training.build import build_model
 
     class Nothing(BaseCallback):
         def _on_step(self) -> bool:
@@ -75,17 +77,19 @@ def main() -> None:
     )
     args = parser.parse_args()
     trunks = {"pixel-ppo.yaml": [], **({" ".join(args.variant): args.variant} if args.variant else {})}
-    times: dict[tuple[str, bool], list[float]] = {}
-    for round_ in range(args.rounds):
-        for name, overrides in trunks.items():
-            sides = (False, True) if round_ % 2 == 0 else (True, False)
-            for heap in sides:
-                seconds = update_s(overrides, heap, args.updates, args.threads)
-                times.setdefault((name, heap), []).append(seconds)
-                label = "kept heap" if heap else "glibc default"
-                print(f"round {round_ + 1}, {name}, {label}: {seconds:.3f} s an update", flush=True)
+    labels = {False: "glibc default", True: "kept heap"}
+    sides = {
+        f"{name}, {label}": functools.partial(update_s, overrides, heap, args.updates, args.threads)
+        for name, overrides in trunks.items()
+        for heap, label in labels.items()
+    }
+
+    def show(round_: int, side: str, seconds: float) -> None:
+        print(f"round {round_ + 1}, {side}: {seconds:.3f} s an update", flush=True)
+
+    times = alternate(sides, args.rounds, each=show)
     for name in trunks:
-        default, kept = (statistics.mean(times[name, heap]) for heap in (False, True))
+        default, kept = (statistics.mean(times[f"{name}, {label}"]) for label in labels.values())
         print(
             f"{name}: {default:.3f} s an update with glibc's default allocator, {kept:.3f} s with the "
             f"kept heap: kept / default {kept / default:.3f} (means over {args.rounds} rounds, "

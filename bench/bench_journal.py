@@ -7,12 +7,13 @@ trials' mean duration is then the storage's own cost per trial, with one worker 
 two forked ones writing the same file (alternating over ``--rounds``). It bounds how much of
 bench_tune's pruned jobs-2 / jobs-1 gap the journal can explain: bench_tune's pruned trials last
 about 2 s.
-Run: .venv/bin/python bench/bench_journal.py --trials 60 --rounds 2
+Run: .venv/bin/python -m bench.bench_journal --trials 60 --rounds 2
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import multiprocessing
 import tempfile
 import time
@@ -21,6 +22,8 @@ from pathlib import Path
 import optuna
 from optuna.storages import JournalStorage
 from optuna.storages.journal import JournalFileBackend
+
+from bench.common import alternate
 
 REPORTS, ATTRS = 8, 5
 
@@ -76,15 +79,20 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=2, help="alternating rounds (default 2)")
     args = parser.parse_args()
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+
+    def show(round_: int, side: str, result: tuple[float, float]) -> None:
+        wall, mean = result
+        print(
+            f"round {round_} {side}: {args.trials} trials in {wall:.2f} s, "
+            f"storage {1000 * mean:.1f} ms a trial",
+            flush=True,
+        )
+
     with tempfile.TemporaryDirectory() as folder:
-        for round_ in range(args.rounds):
-            for jobs in (1, 2) if round_ % 2 == 0 else (2, 1):
-                wall, mean = measure(Path(folder), jobs, args.trials)
-                print(
-                    f"round {round_} jobs {jobs}: {args.trials} trials in {wall:.2f} s, "
-                    f"storage {1000 * mean:.1f} ms a trial",
-                    flush=True,
-                )
+        sides = {
+            f"jobs {jobs}": functools.partial(measure, Path(folder), jobs, args.trials) for jobs in (1, 2)
+        }
+        alternate(sides, args.rounds, each=show)
 
 
 if __name__ == "__main__":

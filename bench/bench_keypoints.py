@@ -5,21 +5,23 @@ tests/test_pixel_agent.py): ``textbook: true`` as the formula reads (the maps sc
 default layout); ``window: false``, the dense forward (the temperature folded into the second
 convolution's weights, channels_last frames); and the default, which computes the maps only on the
 window of cells that see a drawn pixel, every other cell as a constant frame's
-(custom_policies/keypoint_window.py). This bench times one PPO update of pixel-ppo (16 envs x 32
+(custom_policies/speed/keypoint_window.py). This bench times one PPO update of pixel-ppo (16 envs x 32
 steps of real fast-renderer frames, its 10 epochs of batch 256, SB3's ``PPO.train``) on each side,
 each in a fresh spawned process (bench_heap's), the sides alternating over ``--rounds`` rounds, and
 gives each side's time over the first's.
 
-Run: .venv/bin/python bench/bench_keypoints.py --threads 2
+Run: .venv/bin/python -m bench.bench_keypoints --threads 2
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import statistics
 
-from bench_heap import update_s
+from bench.bench_heap import update_s
+from bench.common import alternate
 
 SIDES = {
     "textbook": ["policy.extractor_kwargs.textbook=true"],
@@ -36,13 +38,15 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=5, help="timed updates per process")
     parser.add_argument("--rounds", type=int, default=3, help="rounds, the sides alternating")
     args = parser.parse_args()
-    times: dict[str, list[float]] = {name: [] for name in SIDES}
-    for round_ in range(args.rounds):
-        order = list(SIDES) if round_ % 2 == 0 else list(SIDES)[::-1]
-        for name in order:
-            seconds = update_s(SIDES[name], False, args.updates, args.threads)
-            times[name].append(seconds)
-            print(f"round {round_ + 1}, {name}: {seconds:.3f} s an update", flush=True)
+
+    def show(round_: int, name: str, seconds: float) -> None:
+        print(f"round {round_ + 1}, {name}: {seconds:.3f} s an update", flush=True)
+
+    sides = {
+        name: functools.partial(update_s, overrides, False, args.updates, args.threads)
+        for name, overrides in SIDES.items()
+    }
+    times = alternate(sides, args.rounds, each=show)
     base = statistics.mean(times[next(iter(SIDES))])
     for name, seconds in times.items():
         mean = statistics.mean(seconds)

@@ -15,7 +15,7 @@
    adds (the products over s's rows only, the weight gradient written once in place). Goal: fast /
    plain <= 0.15.
 3. Env steps/s during training of cnn-dqn-stack (after learning_starts) and cnn-ppo.
-4. The fast renderer (env.renderer: fast, harness.fast_render) against render() + PixelObservation,
+4. The fast renderer (env.renderer: fast, harness.envs.fast_render) against render() + PixelObservation,
    both timed in this run on the same visited states: frames/s one state per call (the per-env
    wrapper) and in batches (VecFastPixels: n_envs states per call, and large batches); goal >= 20x.
    Then the pixel agreement with pygame's frames over --states random states in the non-terminal
@@ -27,7 +27,7 @@
 6. The paper cnn-dqn's greedy test (pygame frames, an untrained network, --test-episodes held-out
    seeds): test frames/s one episode at a time (test.batch: 1, a batch-1 forward a step) against
    cnn-dqn.yaml's test.batch, alternating over two rounds in this run, and that the scores agree.
-Run: make bench-pixels   (or .venv/bin/python bench/bench_pixels.py --steps 5 --threads 2)
+Run: make bench-pixels   (or .venv/bin/python -m bench.bench_pixels --steps 5 --threads 2)
      one section: --only render (about a minute), --only preprocessing, --only cells (seconds),
      --only cnn (with cells), --only agents, --only test
 """
@@ -37,11 +37,9 @@ from __future__ import annotations
 import argparse
 import multiprocessing as mp
 import os
-import statistics
 import tempfile
 import time
 from collections import Counter
-from collections.abc import Callable
 from pathlib import Path
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
@@ -50,8 +48,9 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 
-from harness.fast_render import Geometry, renderer
-from harness.pixels import CROP_TOP, FastPixelObservation, PixelObservation, binarise
+from bench.common import median_in_fresh_process, medians
+from harness.envs.fast_render import Geometry, renderer
+from harness.envs.pixels import CROP_TOP, FastPixelObservation, PixelObservation, binarise
 
 VARIANTS = {
     "plain fp32": [
@@ -65,10 +64,10 @@ VARIANTS = {
     "fast path, RMSprop in eager chunks": ["policy.optimizer_kwargs.fuse_large=false"],
     "fast path, autograd's dense head": [],
 }
-# Every variant updates with torch's element-wise kernels (HARNESS_NATIVE=0), as before the native
+# Every variant updates with torch's element-wise kernels (HARNESS_SPEED_OFF=native), as before the native
 # RMSprop pass: at --threads 2 ChunkedRMSprop leaves the large tensors to them anyway, and the
 # small ones are a rounding error of this step. (One run with a native variant, single-threaded
-# over the large tensors: docs/speed-2026-12-15/bench_pixels_cnn_native.txt, 1.212x the chunks.)
+# over the large tensors, took 1.212x the chunks' time.)
 AUTOGRAD = ("plain fp32", "fast path, autograd's dense head")  # autograd for the whole network
 
 
@@ -101,19 +100,19 @@ def frame_costs(frames: int, rounds: int = 3) -> dict[str, float]:
         costs["render"].append(render / frames)
         costs["preprocessing"].append(preprocess / frames)
     env.close()
-    return {name: statistics.median(values) for name, values in costs.items()}
+    return medians(costs)
 
 
 def _cnn_step_times(variant: str, steps: int, threads: int, out: mp.Queue) -> None:
     """In a fresh process: seconds per PaperDQN gradient step of the paper CNN for ``variant``."""
     from stable_baselines3.common.logger import Logger
 
-    from custom_policies.memory import keep_freed_memory
-    from harness.build import build_model
-    from harness.config import load_experiment
-    from harness.envs import make_vec_env
+    from custom_policies.speed.memory import keep_freed_memory
+    from harness.config.experiment import load_experiment
+    from harness.envs.make import make_vec_env
+    from harness.training.build import build_model
 
-    os.environ["HARNESS_NATIVE"] = "0"  # before custom_policies first runs an update
+    os.environ["HARNESS_SPEED_OFF"] = "native"  # before custom_policies first runs an update
     th.set_num_threads(threads)
     fast = variant != "plain fp32"
     if fast:
@@ -142,18 +141,6 @@ def _cnn_step_times(variant: str, steps: int, threads: int, out: mp.Queue) -> No
     out.put(times)
 
 
-def median_in_fresh_process(target: Callable[..., None], *args: object) -> float:
-    """The median of the times ``target(*args, queue)`` puts on ``queue``, run in a spawned process
-    (for process-wide settings: the allocator, HARNESS_NATIVE)."""
-    context = mp.get_context("spawn")
-    queue = context.Queue()
-    process = context.Process(target=target, args=(*args, queue))
-    process.start()
-    times = queue.get()
-    process.join()
-    return statistics.median(times)
-
-
 def cnn_step_s(variant: str, steps: int, threads: int) -> float:
     return median_in_fresh_process(_cnn_step_times, variant, steps, threads)
 
@@ -162,8 +149,8 @@ def training_steps_per_s(experiment: str, steps: int, threads: int) -> float:
     """Env steps/s of ``experiment`` while it trains (timed from the first gradient step on)."""
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from harness.config import load_experiment
-    from harness.train import train
+    from harness.config.experiment import load_experiment
+    from harness.training.train import train
 
     class Clock(BaseCallback):
         def __init__(self, start_at: int) -> None:
@@ -203,7 +190,7 @@ def preprocessing_section(frames: int) -> None:
 def dirty_share(frames: int) -> None:
     """The share of the paper CNN's second-pool cells that the background trunk computes (the rest
     take the background's value), on fast-renderer 120x300 frames of visited states."""
-    from custom_policies.background import dirty_cells
+    from custom_policies.speed.background import dirty_cells
 
     observations = th.as_tensor(renderer(2, CROP_TOP, Geometry())(visited_states(frames))).float()
     observations = observations.reshape(frames, 1, *observations.shape[-2:])
@@ -220,7 +207,7 @@ def dirty_share(frames: int) -> None:
 
 def cnn_section(steps: int, threads: int) -> None:
     """Section 2: the paper CNN's gradient step, plain fp32 against the fast path."""
-    from custom_policies.precision import resolve_precision
+    from custom_policies.speed.precision import resolve_precision
 
     dtype = resolve_precision("auto", th.device("cpu"))
     print(
@@ -283,7 +270,7 @@ def render_speed(states: np.ndarray, downsample: int, rounds: int = 3) -> dict[s
                 (time.perf_counter() - start) / (calls * batch)
             )
     pygame_env.close()
-    return {name: statistics.median(values) for name, values in costs.items()}
+    return medians(costs)
 
 
 def pygame_frames(states: np.ndarray) -> np.ndarray:
@@ -363,10 +350,10 @@ def test_section(episodes: int, threads: int) -> None:
     """Section 5: the cnn-dqn greedy test, one episode at a time against test.batch episodes at once."""
     import dataclasses
 
-    from harness.build import build_model
-    from harness.config import load_experiment
-    from harness.envs import make_vec_env
-    from harness.episodes import held_out_seeds, run_episodes
+    from harness.config.experiment import load_experiment
+    from harness.envs.episodes import held_out_seeds, run_episodes
+    from harness.envs.make import make_vec_env
+    from harness.training.build import build_model
 
     th.set_num_threads(threads)
     config = load_experiment("cnn-dqn")
@@ -379,7 +366,7 @@ def test_section(episodes: int, threads: int) -> None:
             start = time.perf_counter()
             scores[batch] = run_episodes(model, dataclasses.replace(config, test_batch=batch), seeds)
             rates[batch].append(sum(scores[batch]) / (time.perf_counter() - start))
-    one, many = (statistics.median(rates[b]) for b in rates)
+    one, many = medians(rates).values()
     print(f"cnn-dqn greedy test, {episodes} episodes ({sum(scores[1])} frames), {threads} threads:")
     print(
         f"  test.batch 1: {one:.1f} frames/s; test.batch {config.test_batch}: {many:.1f} frames/s "

@@ -3,22 +3,22 @@
 For each seed, each experiment trains at its own budget with a periodic greedy evaluation (every
 2,000 env steps, 5 episodes on evaluation seeds); the time to 500 is the training time (the
 evaluations left out) at the first evaluation whose mean is 500. All in one run, same seeds.
-Run: .venv/bin/python bench/bench_ppo.py --seeds 3
+Run: .venv/bin/python -m bench.bench_ppo --seeds 3
 """
 
 from __future__ import annotations
 
 import argparse
-import statistics
 import tempfile
 import time
 from pathlib import Path
 
 import torch as th
 
-from harness.callbacks import PeriodicEval
-from harness.config import load_experiment
-from harness.train import train
+from bench.common import medians, ratios
+from harness.config.experiment import load_experiment
+from harness.training.budget import PeriodicEval
+from harness.training.train import train
 
 EXPERIMENTS = ("ppo", "ppo-sb3", "ppo-zoo")
 
@@ -51,13 +51,14 @@ def main() -> None:
                 to_500[name].append(first["wall_s"])
             reached = f"500 at {first['timesteps']} steps, {first['wall_s']:.1f} s" if first else "never 500"
             print(f"seed {seed} {name:<8} wall {wall:6.1f} s; {reached}")
-    base = statistics.median(walls["ppo"])
+    median_wall = medians(walls)
+    relative = ratios(median_wall, "ppo")
+    median_500 = medians({name: times for name, times in to_500.items() if times})
     for name in EXPERIMENTS:
-        wall = statistics.median(walls[name])
-        reach = f"{statistics.median(to_500[name]):.1f} s" if to_500[name] else "n/a"
+        reach = f"{median_500[name]:.1f} s" if name in median_500 else "n/a"
         print(
-            f"{name:<8} median wall {wall:6.1f} s ({wall / base:.2f}x ppo); median time to 500 {reach} "
-            f"({len(to_500[name])}/{args.seeds} seeds reached it)"
+            f"{name:<8} median wall {median_wall[name]:6.1f} s ({relative[name]:.2f}x ppo); "
+            f"median time to 500 {reach} ({len(to_500[name])}/{args.seeds} seeds reached it)"
         )
 
 

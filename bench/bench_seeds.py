@@ -1,20 +1,20 @@
-"""Issue 12's seeds bar, interleaved: this commit's ``--seeds 10`` against a baseline's ``--seeds 5``.
+"""The seeds bar, interleaved: this commit's ``--seeds 10`` against a baseline's ``--seeds 5``.
 
 The bar: ``python -m harness.reproduce --seeds 10 --pixel-seeds 0`` (the state-based matrix) at this
 commit finishes in at most the wall time that ``--seeds 5`` took at ``--baseline`` (default 223dab9,
-the commit before the speed work). Two whole commands an hour apart cannot settle that on a shared
-VM whose speed drifts, so each side's matrix is split into the same two halves of rows and the four
-commands run in the order baseline half 1, this commit half 1, this commit half 2, baseline half 2
-(ABBA): a linear drift then weighs both sides alike. Each half is a real reproduce command with two
-workers (``--jobs 2``), in its own git worktree of the side's commit (so that the working tree can be
-edited meanwhile), into fresh folders under ``--out``. Each side's wall time is the sum of its two
-halves' command wall times (process start and report included); a half's workers idle at its end
-once, so each side pays two such tails where one whole command pays one.
+the last commit before the lean training paths). Two whole commands an hour apart cannot settle that
+on a shared VM whose speed drifts, so each side's matrix is split into the same two halves of rows
+and the four commands run in the order baseline half 1, this commit half 1, this commit half 2,
+baseline half 2 (ABBA): a linear drift then weighs both sides alike. Each half is a real reproduce
+command with two workers (``--jobs 2``), in its own git worktree of the side's commit (so that the
+working tree can be edited meanwhile), into fresh folders under ``--out``. Each side's wall time is
+the sum of its two halves' command wall times (process start and report included); a half's workers
+idle at its end once, so each side pays two such tails where one whole command pays one.
 
 Prints each command's wall time, both sums and their ratio, and whether every run both sides have
-(seeds 0-4) learned the same episodes (bench/same_episodes.py); writes ``walls.csv`` and each
+(seeds 0-4) learned the same episodes (bench.same_episodes); writes ``walls.csv`` and each
 command's log to ``--out``.
-Run: .venv/bin/python bench/bench_seeds.py --out /tmp/seeds-bar   (about 90 min on 2 cores); with
+Run: .venv/bin/python -m bench.bench_seeds --out /tmp/seeds-bar   (about 90 min on 2 cores); with
 ``--same-rows`` the head runs only the baseline's rows, so that both sides do the same work a seed.
 """
 
@@ -30,13 +30,13 @@ import time
 from pathlib import Path
 
 import yaml
-from same_episodes import compare
-from worktree import BEFORE_SPEED_WORK, checkout
 
-from harness.reproduce import MATRIX_GROUPS
+from bench.common import BEFORE_SPEED_WORK, checkout
+from bench.same_episodes import compare
+from harness.execution.reproduce import MATRIX_GROUPS
 
-# Half 1: about half of the baseline's five-seed training time (docs/seeds-2026-12-21's per-row
-# walls); the rest of each side's matrix is half 2, so a row added since lands there.
+# Half 1: about half of the baseline's five-seed training time (by a measured run's per-row walls);
+# the rest of each side's matrix is half 2, so a row added since lands there.
 HALF_1 = ("dqn-v2", "ddqn-tuned", "qrdqn-zoo", "qrdqn-tuned", "dqn-initial", "ddqn-initial", "ddqn-v2")
 
 

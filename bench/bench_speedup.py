@@ -4,11 +4,11 @@ For each experiment and seed, trains the run once with this working tree and onc
 (a commit checked out into a temporary git worktree), each in a fresh process with one torch
 thread, alternating which goes first; prints each pair's training wall time (the harness's own
 "trained in" figure: no process start, no test) and whether the two runs' episodes.csv are the
-same (bench/same_episodes.py's comparison: every column exact, q_value to 1e-6). Then the median
+same (bench.same_episodes's comparison: every column exact, q_value to 1e-6). Then the median
 ratio (this tree / baseline) per experiment.
-Default baseline: 223dab9, the last commit before the speed work of issue 12.
-Issue 12's goal for ppo: ratio <= 0.6.
-Run: make bench   (or .venv/bin/python bench/bench_speedup.py --only ppo --seeds 3)
+Default baseline: 223dab9, the last commit before the lean training paths.
+Goal for ppo: ratio <= 0.6.
+Run: make bench   (or .venv/bin/python -m bench.bench_speedup --only ppo --seeds 3)
 """
 
 from __future__ import annotations
@@ -16,14 +16,13 @@ from __future__ import annotations
 import argparse
 import os
 import re
-import statistics
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-from same_episodes import compare
-from worktree import BEFORE_SPEED_WORK, ROOT, checkout
+from bench.common import BEFORE_SPEED_WORK, ROOT, checkout, medians
+from bench.same_episodes import compare
 
 EXPERIMENTS = ("ppo", "dqn-initial", "ddqn-initial", "dqn-v2")
 TRAINED = re.compile(r"trained in ([0-9.]+) s")
@@ -81,8 +80,8 @@ def main() -> int:
                     flush=True,
                 )
     print(f"median training wall time ratio, this tree / {args.baseline} (one torch thread):")
-    for name, values in ratios.items():
-        print(f"  {name:<13} {statistics.median(values):.3f}  ({len(values)} seeds)")
+    for name, median in medians(ratios).items():
+        print(f"  {name:<13} {median:.3f}  ({len(ratios[name])} seeds)")
     total = sum(len(values) for values in ratios.values())
     print(f"identical episodes in {same} of {total} pairs")
     return 0

@@ -13,10 +13,10 @@
   and at the floor: where FlatAdam switches (``FlatAdam.floor_share``);
 - the gradient-norm clip of the zoo DQN's policy (dqn-zoo: [256, 256], its online and target
   networks), torch's ``clip_grad_norm_(policy.parameters(), 10)`` as SB3 calls it against
-  ``custom_policies.flat.clip_grad_norm`` on a list made once;
+  ``custom_policies.speed.flat.clip_grad_norm`` on a list made once;
 - qrdqn-zoo's loss at batch 64 and 10 quantiles: sb3-contrib's ``quantile_huber_loss`` and
   autograd's ``backward`` against ``custom_policies.qrdqn.losses.quantile_huber_loss_and_grad``.
-Run: .venv/bin/python bench/bench_step_parts.py
+Run: .venv/bin/python -m bench.bench_step_parts
 """
 
 from __future__ import annotations
@@ -26,20 +26,11 @@ import statistics
 import subprocess
 import sys
 import time
-from collections.abc import Callable
 
 import numpy as np
 import torch as th
 
-
-def per_call(function: Callable[[], object], calls: int) -> float:
-    """Microseconds a call, after a warm-up."""
-    for _ in range(max(calls // 10, 10)):
-        function()
-    start = time.perf_counter()
-    for _ in range(calls):
-        function()
-    return (time.perf_counter() - start) / calls * 1e6
+from bench.common import per_call
 
 
 def main() -> None:
@@ -69,9 +60,9 @@ def main() -> None:
 
     from stable_baselines3.common.logger import Logger
 
-    from harness.build import build_model
-    from harness.config import load_experiment
-    from harness.envs import make_vec_env
+    from harness.config.experiment import load_experiment
+    from harness.envs.make import make_vec_env
+    from harness.training.build import build_model
 
     config = load_experiment("ddqn-initial", ["algo.learning_starts=200"])
     model = build_model(config, make_vec_env(config, 0), 0)
@@ -115,11 +106,11 @@ def zoo_parts(calls: int) -> None:
     """The zoo rows' gradient clip and quantile loss, torch's and sb3-contrib's way and the harness's."""
     from sb3_contrib.common.utils import quantile_huber_loss
 
-    from custom_policies.flat import clip_grad_norm
     from custom_policies.qrdqn.losses import quantile_huber_loss_and_grad
-    from harness.build import build_model
-    from harness.config import load_experiment
-    from harness.envs import make_vec_env
+    from custom_policies.speed.flat import clip_grad_norm
+    from harness.config.experiment import load_experiment
+    from harness.envs.make import make_vec_env
+    from harness.training.build import build_model
 
     config = load_experiment("dqn-zoo")
     policy = build_model(config, make_vec_env(config, 0), 0).policy

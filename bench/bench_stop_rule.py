@@ -4,26 +4,22 @@ Trains an experiment (default dqn-zoo: rl-zoo3's DQN settings, SB3's DQN) on see
 each stop rule, through ``make reproduce``'s runner (train, then the 100 held-out test episodes),
 and prints per run: whether the stop fired, at which step, and the test mean. A run is "fooled"
 when the stop fired and the test mean is below 475 (gymnasium's threshold for CartPole-v1).
-Rules: ``1x10``: stop at the first evaluation whose 10 episodes average 500 (issue 11's case);
+Rules: ``1x10``: stop at the first evaluation whose 10 episodes average 500;
 ``3x10``: three such evaluations in a row (``consecutive: 3``).
-Run: .venv/bin/python bench/bench_stop_rule.py --seeds 5
+Run: .venv/bin/python -m bench.bench_stop_rule --seeds 5
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
-import sys
 import tempfile
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-
-from harness.config import load_experiment  # noqa: E402
-from harness.reproduce import ReproduceSettings, run  # noqa: E402
-from harness.rundata import read_test  # noqa: E402
-from harness.stats import SOLVED  # noqa: E402
+from harness.config.experiment import load_experiment
+from harness.core.stats import SOLVED
+from harness.execution.reproduce import ReproduceSettings, run
+from harness.runfolder.data import read_test
 
 RULES = {
     "1x10": "{every: 1000, episodes: 10, score: 500}",

@@ -1,8 +1,8 @@
-"""The greedy test loop: ``harness.episodes.run_episodes`` against the loop it replaced.
+"""The greedy test loop: ``harness.envs.episodes.run_episodes`` against the loop it replaced.
 
 The loop it replaced played each test episode in SB3's one-env DummyVecEnv and asked
 ``model.predict`` for every action. ``run_episodes`` now steps a state env itself and takes
-``custom_policies.greedy``'s short path for SB3's and sb3-contrib's MLP policies (the harness's own
+``custom_policies.speed.greedy``'s short path for SB3's and sb3-contrib's MLP policies (the harness's own
 DQN policy already had one). This bench loads finished run folders, plays the first ``--episodes``
 test seeds both ways, alternating the sides over ``--rounds`` rounds in this one process with one
 torch thread, checks that both give the same scores, and prints seconds per 1,000 env steps
@@ -10,10 +10,10 @@ torch thread, checks that both give the same scores, and prints seconds per 1,00
 so its test of 100 episodes is 50,000 steps.
 
 ``--batch K`` adds two sides: the same seeds K side by side (``test.batch``), whose actions must be
-those of one at a time (``harness.episodes.greedy_predictor``), once with state CartPole stepped in
-arrays (``harness.cartpole_batch``, what ``run_episodes`` does) and once in each episode's own env.
+those of one at a time (``harness.envs.episodes.greedy_predictor``), once with state CartPole stepped in
+arrays (``harness.envs.cartpole_batch``, what ``run_episodes`` does) and once in each episode's own env.
 
-Run: .venv/bin/python bench/bench_test.py [RUN_DIR ...] [--batch 100]
+Run: .venv/bin/python -m bench.bench_test [RUN_DIR ...] [--batch 100]
 (default: seed 0 of dqn-zoo, qrdqn-zoo, ppo-sb3, trpo-zoo and dqn-v2 under runs/, as
 ``make reproduce`` leaves them)
 """
@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import statistics
 import sys
 import time
 from collections.abc import Callable
@@ -32,16 +31,17 @@ import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from harness.config import Experiment, read_run_config
-from harness.envs import frame_stack, make_env
-from harness.episodes import held_out_seeds, run_episodes
-from harness.safe_load import load_model
+from bench.common import medians
+from harness.config.experiment import Experiment, read_run_config
+from harness.envs.episodes import held_out_seeds, run_episodes
+from harness.envs.make import frame_stack, make_env
+from harness.training.safe_load import load_model
 
 ROWS = ("dqn-zoo", "qrdqn-zoo", "ppo-sb3", "trpo-zoo", "dqn-v2")
 
 
 def old_loop(model: BaseAlgorithm, config: Experiment, seeds: list[int]) -> list[int]:
-    """The loop before 2026-12-15: each episode in a one-env DummyVecEnv, ``model.predict`` a step."""
+    """The loop it replaced: each episode in a one-env DummyVecEnv, ``model.predict`` a step."""
     scores = []
     for seed in seeds:
         env = frame_stack(DummyVecEnv([lambda: make_env(config)]), config)
@@ -107,7 +107,7 @@ def main() -> int:
                 results[side] = play(model, played, seeds)
                 times[side].append(time.perf_counter() - start)
         steps = sum(results["new"])
-        per_k = {side: 1000 * statistics.median(times[side]) / steps for side in sides}
+        per_k = {side: 1000 * median / steps for side, median in medians(times).items()}
         same = all(result == results["old"] for result in results.values())
         old, new = per_k["old"], per_k["new"]
         row = f"| {run_dir} | {steps} | {old:.3f} | {new:.3f} | {new / old:.3f} |"

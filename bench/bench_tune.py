@@ -6,27 +6,28 @@ the same trials: the study is created with the same random configurations enqueu
 ``enqueue_trial``, drawn once from the space), so the ratio measures the workers, not which
 configurations each side's sampler happened to draw (TPE draws differ between one worker and two,
 and trial cost varies with the network). The sides alternate over ``--rounds`` (jobs 1 first in even
-rounds, jobs 2 first in odd ones), and each side's walls and trials are summed over the rounds. Each
-study's line also gives the trials' summed time and how busy its workers were: with pruning, two
-workers judge a trial against fewer finished trials than one worker would (the median rule waits for
-its start-up trials, and a trial's peers may still be running), so they can do more work for the
-same count of finished trials; the default pruner counts running trials that reached the step as
-peers (harness.pruning), and ``pruned-completed`` runs Optuna's MedianPruner for comparison.
-Goals: jobs-2 / jobs-1 trials per hour >= 1.7; unpruned / pruned mean trial cost >= 2. Each study
-process pays its start-up (imports, storage) once, so short pruned trials dilute the jobs-2 gain.
-The machine's own ceiling comes first: the same short training run alone, then two copies at once
-(separate processes, one torch thread each, alternating over rounds); 2 x alone / pair is the most
-any two workers can gain here, whatever the harness does. ``--jobs 1`` gives its one worker both
-cores' torch threads, so its run alone with two threads is measured too: two workers can gain at
-most 2 x (one thread alone) / pair over it, divided by what the second thread buys.
-Run: .venv/bin/python bench/bench_tune.py --trials 12 --rounds 2
+rounds, jobs 2 first and the studies in reverse order in odd ones), and each side's walls and trials
+are summed over the rounds. Each study's line also gives the trials' summed time and how busy its
+workers were: with pruning, two workers judge a trial against fewer finished trials than one worker
+would (the median rule waits for its start-up trials, and a trial's peers may still be running), so
+they can do more work for the same count of finished trials; the default pruner counts running
+trials that reached the step as peers (harness.tuning.pruning), and ``pruned-completed`` runs
+Optuna's MedianPruner for comparison. Goals: jobs-2 / jobs-1 trials per hour >= 1.7; unpruned /
+pruned mean trial cost >= 2. Each study process pays its start-up (imports, storage) once, so short
+pruned trials dilute the jobs-2 gain. The machine's own ceiling comes first: the same short training
+run alone, then two copies at once (separate processes, one torch thread each, alternating over
+rounds); 2 x alone / pair is the most any two workers can gain here, whatever the harness does.
+``--jobs 1`` gives its one worker both cores' torch threads, so its run alone with two threads is
+measured too: two workers can gain at most 2 x (one thread alone) / pair over it, divided by what
+the second thread buys.
+Run: .venv/bin/python -m bench.bench_tune --trials 12 --rounds 2
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import os
-import statistics
 import subprocess
 import sys
 import tempfile
@@ -38,19 +39,21 @@ from optuna.storages import JournalStorage
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
 
+from bench.common import ROOT, alternate, medians
+
 STUDY = Path(__file__).with_name("bench-study.yaml")
 # The studies each round runs, by --pruner: the default median rule (running peers counted,
-# harness.pruning), Optuna's own MedianPruner (completed trials only), and none.
+# harness.tuning.pruning), Optuna's own MedianPruner (completed trials only), and none.
 PRUNERS = {"unpruned": "none", "pruned": "median", "pruned-completed": "completed-median"}
 
 
 def _env() -> dict[str, str]:
-    return {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(Path(__file__).parent.parent)}
+    return {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(ROOT)}
 
 
 def bench_params(count: int) -> list[dict[str, object]]:
     """``count`` configurations of the bench study's space, drawn at random once (seed 0)."""
-    from harness.study import load_study, suggest
+    from harness.tuning.study import load_study, suggest
 
     space = load_study(str(STUDY)).space
     drawer = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
@@ -134,7 +137,8 @@ def machine_scaling(rounds: int = 2) -> tuple[float, float]:
                 f"two one-thread runs at once {pair:.1f} s",
                 flush=True,
             )
-    return statistics.median(ratios), statistics.median(threads)
+    middle = medians({"pair": ratios, "threads": threads})
+    return middle["pair"], middle["threads"]
 
 
 def main() -> None:
@@ -160,20 +164,27 @@ def main() -> None:
             f"a second torch thread for one run: {threads:.2f}x; ceiling over --jobs 1: {pair / threads:.2f}x"
         )
     params = bench_params(args.trials + 4)  # jobs 2 may start a trial or two past --trials
-    totals: dict[str, list[float]] = {}
-    for round_index in range(args.rounds):
-        for kind in args.kinds:
-            for jobs in (1, 2) if round_index % 2 == 0 else (2, 1):
-                label = f"jobs {jobs}, {kind}"
-                wall, finished, pruned, work = run_study(args.trials, jobs, PRUNERS[kind], params)
-                total = totals.setdefault(label, [0.0, 0.0])
-                total[0], total[1] = total[0] + wall, total[1] + finished
-                print(
-                    f"round {round_index} {label:<26} {finished} trials ({pruned} pruned) in {wall:6.1f} s: "
-                    f"{3600 * finished / wall:6.1f} trials/hour, {wall / finished:5.1f} s/trial; "
-                    f"trials' summed time {work:6.1f} s, busy {work / (jobs * wall):.0%} of {jobs} worker(s)",
-                    flush=True,
-                )
+    jobs_of = {f"jobs {jobs}, {kind}": (jobs, kind) for kind in args.kinds for jobs in (1, 2)}
+
+    def show(round_index: int, label: str, study: tuple[float, int, int, float]) -> None:
+        wall, finished, pruned, work = study
+        jobs = jobs_of[label][0]
+        print(
+            f"round {round_index} {label:<26} {finished} trials ({pruned} pruned) in {wall:6.1f} s: "
+            f"{3600 * finished / wall:6.1f} trials/hour, {wall / finished:5.1f} s/trial; "
+            f"trials' summed time {work:6.1f} s, busy {work / (jobs * wall):.0%} of {jobs} worker(s)",
+            flush=True,
+        )
+
+    sides = {
+        label: functools.partial(run_study, args.trials, jobs, PRUNERS[kind], params)
+        for label, (jobs, kind) in jobs_of.items()
+    }
+    studies = alternate(sides, args.rounds, each=show)
+    totals = {  # each side's summed walls and finished trials
+        label: (sum(study[0] for study in runs), sum(study[1] for study in runs))
+        for label, runs in studies.items()
+    }
     rate = {k: v[1] / v[0] for k, v in totals.items()}
     cost = {k: v[0] / v[1] for k, v in totals.items()}
     for kind in args.kinds:

@@ -1,4 +1,4 @@
-"""Do two run folders hold the same training episodes? ``python bench/same_episodes.py RUN_A RUN_B``.
+"""Do two run folders hold the same training episodes? ``python -m bench.same_episodes RUN_A RUN_B``.
 
 Compares episodes.csv column by column (score, reward, loss, accuracy, epsilon exactly; q_value to a
 relative 1e-6, since it is a batched forward pass) and test.json's scores; prints one line per

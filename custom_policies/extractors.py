@@ -7,8 +7,8 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
-from custom_policies.background import background_trunk
-from custom_policies.keypoint_window import windowed_soft_argmax
+from custom_policies.speed.background import background_trunk
+from custom_policies.speed.keypoint_window import windowed_soft_argmax
 
 
 def output_shape(module: nn.Module, input_shape: tuple[int, ...]) -> tuple[int, ...]:
@@ -28,14 +28,14 @@ class PaperCNN(BaseFeaturesExtractor):
     :param observation_space: channel-first ``(C, H, W)`` frames.
     :param background: speed only: the value of every empty pixel (1.0 for the binarised frames,
         white -> 1). Set, the trunk is computed at the cells near a drawn pixel only, with the
-        background's value elsewhere (:func:`custom_policies.background.background_trunk`): the same
+        background's value elsewhere (:func:`custom_policies.speed.background.background_trunk`): the same
         function of the weights, values and gradients equal to fp32 rounding, at about 5% of the cells on
         CartPole's frames. None: the dense ``nn.Sequential``.
     """
 
-    mode_free = True  # its forward never reads self.training (custom_policies.lean)
+    mode_free = True  # its forward never reads self.training (custom_policies.speed.lean)
     # Its batches' activations are hundreds of MB: glibc's freed heap blocks serve them faster than
-    # fresh mmaps (custom_policies.memory.keep_freed_memory; harness.train asks this attribute).
+    # fresh mmaps (custom_policies.speed.memory.keep_freed_memory; harness.train asks this attribute).
     heap_batches = True
 
     def __init__(self, observation_space: spaces.Box, background: float | None = None) -> None:
@@ -72,7 +72,7 @@ class SmallCNN(BaseFeaturesExtractor):
     :param features_dim: width of the dense layer, the features the policy heads read.
     """
 
-    mode_free = True  # its forward never reads self.training (custom_policies.lean)
+    mode_free = True  # its forward never reads self.training (custom_policies.speed.lean)
 
     def __init__(self, observation_space: spaces.Box, features_dim: int = 256) -> None:
         channels = observation_space.shape[0]
@@ -116,11 +116,10 @@ class KeypointCNN(BaseFeaturesExtractor):
     :param channels: the first convolution's feature maps.
     :param map_stride: the second convolution's stride. 2 gives keypoint maps a quarter the size
         (7 x 19 on 30 x 75 frames): pixel-ppo's update took 0.40 of stride 1's (bench/bench_heap.py),
-        and the soft-argmax still gives positions between cells; it learned less a step
-        (docs/pixel-agent-2026-12-22/).
+        and the soft-argmax still gives positions between cells; it learned less a step.
     :param precision: ``fp32``, or ``bf16``: the two convolutions run under bf16 autocast (the
         CPU's AMX units), the soft-argmax in fp32. In pixel-ppo's training it saved little wall
-        time (docs/pixel-agent-2026-12-15/explore/).
+        time.
     :param crop_rows: ``(start, stop)``: the rows of the frames the CNN reads, or None for all. On
         CartPole's 30 x 75 frames (downsample 8) only rows 2-19 are ever drawn (the pole's tip stays
         below row 2, the cart's bottom edge is row 19; tests/test_pixel_agent.py), so ``(2, 21)`` loses
@@ -136,12 +135,12 @@ class KeypointCNN(BaseFeaturesExtractor):
         weights keep their layout, so SB3's initialisation draws the same values. bench_keypoints
         times both.
     :param window: speed only: compute the maps only where the frames have something drawn, every
-        other cell as a constant frame's (:func:`custom_policies.keypoint_window.windowed_soft_argmax`):
+        other cell as a constant frame's (:func:`custom_policies.speed.keypoint_window.windowed_soft_argmax`):
         the same function, values and gradients equal to fp32 rounding (tested). It applies to the
         default trunk (frames mixed, map_stride 1, all rows, fp32); the others run dense.
     """
 
-    mode_free = True  # its forward never reads self.training (custom_policies.lean)
+    mode_free = True  # its forward never reads self.training (custom_policies.speed.lean)
     # smaller batches (a rollout's 16 frames) run dense: the window's bookkeeping is a fixed cost a
     # call, and the function is the same either way
     window_min_batch = 64

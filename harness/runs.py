@@ -17,10 +17,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from harness.errors import ArgumentParser, HarnessError, run_cli
-from harness.rundata import DamagedRun, last_episode, read_test, run_folders
-from harness.rundir import RUNS_DIR, read_status, running_elsewhere
-from harness.stats import mean_ci
+from harness.core.cli import ArgumentParser, run_cli
+from harness.core.errors import HarnessError
+from harness.core.stats import mean_ci
+from harness.runfolder.data import DamagedRun, last_episode, read_test, run_folders
+from harness.runfolder.status import RUNS_DIR, read_status, running_elsewhere
 
 COLUMNS = ("experiment", "seed", "status", "episodes", "timesteps", "test_mean", "wall_s", "run_dir")
 STATUSES = ("done", "trained", "running", "killed", "failed", "damaged")

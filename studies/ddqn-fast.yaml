@@ -1,8 +1,8 @@
-# studies/ddqn-robust.yaml with the wall-time bar as a constraint (2026-12-14): a trial whose seeds'
+# studies/ddqn-robust.yaml with the wall-time bar as a constraint: a trial whose seeds'
 # median training wall time exceeds trial.wall_limit is infeasible, so TPE samples away from it and the
 # validation chooses within it. ddqn-robust's first 32 trials found 500.0 on all 3 seeds (trial 11) only
 # with a gradient step per env step of a batch of 128 on the 512-256-64 network: about 98 s a seed under
-# two workers, against the bar's half of dqn-zoo's 76 s median (runs-tuned5).
+# two workers, against the bar's half of dqn-zoo's 76 s median.
 method: ddqn
 base: ddqn-v2
 zoo: dqn-zoo  # the zoo row the tuned row is compared with
@@ -20,7 +20,7 @@ trial:
   aggregate: worst
   objective: final            # a seed's value: its final policy's mean over final_episodes episodes
   final_episodes: 50
-  wall_limit: 35              # seconds, this machine: under half of dqn-zoo's 76 s median wall (runs-tuned5)
+  wall_limit: 35              # seconds on a 2-core CPU: under half of dqn-zoo's 76 s median training wall
 pruner: {n_startup_trials: 5, n_warmup_steps: 2}
 space:
   algo.tau: {type: categorical, choices: [0.9, 0.99, 1.0]}

@@ -1,4 +1,4 @@
-# Double DQN scored by what the tuned row's bar asks of each seed (2026-12-14): studies/ddqn-wide.yaml's
+# Double DQN scored by what the tuned row's bar asks of each seed: studies/ddqn-wide.yaml's
 # space, with each seed's value the mean of 50 greedy episodes of the policy its run ends with (the
 # stop's, or the best-evaluated one) on selection seeds (trial.objective: final), worst of 3 seeds. In
 # ddqn-3seed, dqn-3seed and dueling-3seed the schedule's mean (the earlier objective) said little about

@@ -1,5 +1,5 @@
 # Double DQN in a wider space than studies/ddqn.yaml: what the paper tuned (tau; RMSprop, Adam,
-# AMSGrad; learning rate; architecture) plus what the 3-seed studies of 2026-12-14 point to. The
+# AMSGrad; learning rate; architecture) plus what the 3-seed studies point to. The
 # qrdqn-3seed study solved every validation seed with big replay, large train_freq x gradient_steps
 # blocks and a target copied every step or every few steps, and SB3's linear epsilon schedule; the
 # ddqn space had none of those. Here the target period reaches 1 env step, the replay 100,000, the

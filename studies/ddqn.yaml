@@ -17,7 +17,7 @@ trial:
   eval_episodes: 5
   test: {batch: 10}           # the evaluations' episodes side by side, one predict a step
   # 3 training seeds a trial (100000-100002), scored by the worst: one lucky seed no longer carries a
-  # configuration (the 1-seed studies of 2026-12-12 picked rows that solved 1-2 of 5 new seeds).
+  # configuration (1-seed studies picked rows that solved 1-2 of 5 new seeds).
   seeds: 3
   aggregate: worst
 pruner: {n_startup_trials: 5, n_warmup_steps: 2}

@@ -1,5 +1,6 @@
-# the paper's DQN (no target network: tau and the target period change nothing) in studies/ddqn-fast.yaml's space and terms (2026-12-14): each seed scored by its final
-# policy over 50 selection episodes, worst of 3 seeds, trials over a 35-s median training wall infeasible.
+# The paper's DQN (no target network: tau and the target period change nothing) in
+# studies/ddqn-fast.yaml's space and terms: each seed scored by its final policy over 50 selection
+# episodes, worst of 3 seeds, trials over a 35-s median training wall infeasible.
 method: dqn
 base: dqn-v2
 zoo: dqn-zoo  # the zoo row the tuned row is compared with
@@ -17,7 +18,7 @@ trial:
   aggregate: worst
   objective: final            # a seed's value: its final policy's mean over final_episodes episodes
   final_episodes: 50
-  wall_limit: 35              # seconds, this machine: under half of dqn-zoo's 76 s median wall (runs-tuned5)
+  wall_limit: 35              # seconds on a 2-core CPU: under half of dqn-zoo's 76 s median training wall
 pruner: {n_startup_trials: 5, n_warmup_steps: 2}
 space:
   algo.tau: {type: categorical, choices: [0.9, 0.99, 1.0]}

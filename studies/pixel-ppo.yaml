@@ -1,8 +1,8 @@
 # The pixel agent (pixel-ppo): PPO on 4 stacked 30x75 fast-renderer frames. A trial is one run of
 # the row's own budget (4.5e5 steps, about 12 min on 2 threads), so a study costs hours: run it in
-# the background with --storage docs/studies/pixel-ppo/journal.log, and resume it across sessions.
-# The space is what moved the row in its first runs (docs/pixel-agent-2026-12-14/explore): the
-# entropy bonus, the learning rate and the size and reuse of each update.
+# the background with --storage docs/studies/pixel-ppo/journal.log, and resume it when stopped.
+# The space is what moves the row most in exploratory runs: the entropy bonus, the learning rate and
+# the size and reuse of each update.
 method: sb3-ppo
 base: pixel-ppo
 trial:

@@ -1,7 +1,7 @@
 # The paper's PPO: both learning rates, the rollout, gamma, lambda, clip, iterations, target_kl.
 # The rollout widens to vectorised envs (n_envs x n_steps per env; 1x400 is the paper's): SB3 collects
 # from n_envs envs with one predict a step, so a rollout of the same size costs a fraction of the wall
-# time (ppo-tuned 2026-12-14, the 1x400 pick of study ppo-3seed, trained 24 s a run, 0.94x ppo-zoo's).
+# time (the 1x400 pick of study ppo-3seed trains 24 s a run, 0.94x ppo-zoo's).
 method: ppo
 base: ppo
 zoo: ppo-zoo  # the zoo row the tuned row is compared with
@@ -13,10 +13,10 @@ trial:
     eval_stop: {every: 2000, episodes: 10, score: 500, consecutive: 3, keep_best: true}
   eval_every: 4000
   eval_episodes: 5
-  # The evaluations' 10 (or 5) episodes side by side, one predict a step (harness.episodes).
+  # The evaluations' 10 (or 5) episodes side by side, one predict a step (harness.envs.episodes).
   test: {batch: 10}
   # 3 training seeds a trial (100000-100002), scored by the worst: one lucky seed no longer carries a
-  # configuration (the 1-seed studies of 2026-12-12 picked rows that solved 1-2 of 5 new seeds).
+  # configuration (1-seed studies picked rows that solved 1-2 of 5 new seeds).
   seeds: 3
   aggregate: worst
 pruner: {n_startup_trials: 5, n_warmup_steps: 2}

@@ -13,9 +13,9 @@ import pytest
 import torch as th
 from stable_baselines3.common.logger import Logger
 
-from harness.build import build_model
-from harness.config import load_experiment
-from harness.envs import make_vec_env
+from harness.config.experiment import load_experiment
+from harness.envs.make import make_vec_env
+from harness.training.build import build_model
 
 th.set_num_threads(1)  # small networks: one thread is fastest and leaves the other core to subprocesses
 
@@ -23,7 +23,8 @@ th.set_num_threads(1)  # small networks: one thread is fastest and leaves the ot
 @pytest.fixture(autouse=True)
 def one_torch_thread():
     """Each test starts on one torch thread: an in-process ``run_study`` with one job gives its worker
-    both cores (harness.pool.threads_per_worker), which otherwise lasted into the tests after it (the
+    both cores (harness.execution.pool.threads_per_worker), which otherwise lasted into the tests after it
+    (the
     denormal-flushing test, which flushes only with one thread, then failed when run after them)."""
     th.set_num_threads(1)
     yield

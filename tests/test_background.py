@@ -1,4 +1,4 @@
-"""The paper CNN's trunk computed at the cells near a drawn pixel (custom_policies.background): the
+"""The paper CNN's trunk computed at the cells near a drawn pixel (custom_policies.speed.background): the
 dense trunk's values and gradients to fp32 rounding, on real frames and on the cases at its edges."""
 
 from __future__ import annotations
@@ -54,6 +54,7 @@ def assert_same_function(dense: PaperCNN, sparse: PaperCNN, frames: th.Tensor) -
         assert grad.abs().max() > 0
 
 
+@pytest.mark.slow
 def test_background_trunk_is_the_dense_trunk_on_pygame_frames():
     frames = pygame_frames(6)
     assert 0.95 < frames.mean() < 1.0  # mostly white, with the cart, pole and track drawn
@@ -82,6 +83,7 @@ def test_background_trunk_at_its_edges(case):
     assert_same_function(*trunks(shape), frames)
 
 
+@pytest.mark.slow
 def test_cnn_dqn_learns_the_dense_trunks_weights_to_fp32_rounding():
     """cnn-dqn (its YAML sets the background) against the dense trunk: 40 gradient steps on the same
     batches give the same parameters to fp32 rounding and the same episodes."""

@@ -18,10 +18,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from harness.config import load_experiment
-from harness.errors import run_cli
-from harness.evaluate import evaluate
-from harness.train import train
+from harness.config.experiment import load_experiment
+from harness.core.cli import run_cli
+from harness.training.evaluate import evaluate
+from harness.training.train import train
 from tests.test_safe_load import Payload, pickled, rewrite_data
 
 PASSWORD = "S3cretPW-never-shown"

@@ -1,4 +1,4 @@
-"""CartPoleBatch (harness.cartpole_batch): greedy test episodes stepped in arrays, as gymnasium's env."""
+"""CartPoleBatch (harness.envs.cartpole_batch): greedy test episodes stepped in arrays, as gymnasium's env."""
 
 from __future__ import annotations
 
@@ -8,11 +8,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from harness.cartpole_batch import CartPoleBatch, FramesBatch, serves
-from harness.config import load_experiment
-from harness.envs import make_env
-from harness.episodes import _OneByOne, _players
-from harness.reproduce import ReproduceSettings, matrix
+from harness.config.experiment import load_experiment
+from harness.envs.cartpole_batch import CartPoleBatch, FramesBatch, serves
+from harness.envs.episodes import _OneByOne, _players
+from harness.envs.make import make_env
+from harness.execution.reproduce import ReproduceSettings, matrix
 
 
 def test_one_array_step_is_the_envs_step_bit_for_bit():

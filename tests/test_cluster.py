@@ -15,13 +15,16 @@ import sqlalchemy
 from optuna.storages import RetryHeartbeatStaleTrialCallback
 from optuna.trial import TrialState
 
-from harness.cluster import SCRATCH_ENV
-from harness.errors import HarnessError
-from harness.reproduce import ReproduceSettings, main, run
-from harness.rundir import is_finished
-from harness.study_outputs import FINISHED
-from harness.tune import TuneSettings, run_study
+from harness.core.errors import HarnessError
+from harness.execution.cluster import SCRATCH_ENV
+from harness.execution.reproduce import ReproduceSettings, run
+from harness.reproduce import main
+from harness.runfolder.status import is_finished
+from harness.tuning.outputs import FINISHED
+from harness.tuning.tune import TuneSettings, run_study
 from tests.quick_run import comparable
+
+pytestmark = pytest.mark.slow  # each test starts a Ray cluster (about 4-12 s of set-up)
 
 ray = pytest.importorskip("ray")  # the [cluster] extra, which make test installs
 TINY = str(Path(__file__).parent / "data" / "tiny-study.yaml")
@@ -145,7 +148,7 @@ def test_a_journal_file_is_refused_on_a_multi_node_cluster(cluster, tmp_path, mo
 
 def test_without_ray_the_cli_says_what_to_install(monkeypatch, capsys, tmp_path):
     monkeypatch.setitem(sys.modules, "ray", None)  # as if the extra were not installed
-    from harness.errors import run_cli
+    from harness.core.cli import run_cli
 
     code = run_cli("python -m harness.reproduce", main, ["--ray", "auto", "--runs-dir", str(tmp_path / "r")])
     assert code == 2
@@ -156,7 +159,7 @@ def test_without_ray_the_cli_says_what_to_install(monkeypatch, capsys, tmp_path)
 
 
 def test_an_installed_run_replaces_only_the_harness_files_of_a_restarted_folder(tmp_path):
-    from harness.cluster import _archive, install_run
+    from harness.execution.cluster import _archive, install_run
 
     finished = tmp_path / "finished"
     finished.mkdir()

@@ -13,22 +13,22 @@ from pathlib import Path
 import pytest
 import torch as th
 
-from custom_policies.optimizers import flat_counterpart
-from harness.build import algo_kwargs, build_model, policy_kwargs
-from harness.config import (
+from custom_policies.speed.optimizers import flat_counterpart
+from harness.config.experiment import (
     Experiment,
     dump_run_config,
     list_experiments,
     load_experiment,
     load_raw,
     read_run_config,
-    validate,
+    resolve,
 )
-from harness.envs import make_vec_env
-from harness.errors import HarnessError
-from harness.methods import METHODS, get_method
-from harness.train import train
-from harness.yamlio import read_mapping
+from harness.config.methods import METHODS, get_method
+from harness.core.errors import HarnessError
+from harness.core.yamlio import read_mapping
+from harness.envs.make import make_vec_env
+from harness.training.build import algo_kwargs, build_model, policy_kwargs
+from harness.training.train import train
 
 # cnn-dqn's 134M-parameter network is left out for time; its settings are the DQN family's.
 BUILDABLE = [name for name in list_experiments() if name != "cnn-dqn"]
@@ -104,7 +104,7 @@ def test_every_accepted_key_is_written_with_its_effective_value(tmp_path):
 def test_validation_leaves_its_input_unchanged():
     raw, path = load_raw("cnn-dqn-stack")
     before = copy.deepcopy(raw)
-    config = validate(raw, str(path), "cnn-dqn-stack")
+    config = resolve(raw, str(path), "cnn-dqn-stack")
     assert raw == before
     assert config.env.downsample == 4 and config.algo["target_mode"] == "double"
 
@@ -143,7 +143,7 @@ def test_report_reads_run_folders_as_plain_data_without_torch(tmp_path):
     for seed, mean in enumerate((120.0, 180.0)):
         finished_run(tmp_path / "runs", "old-exp", seed, mean, method="a-method-since-removed")
     script = (
-        "import sys; from pathlib import Path; from harness.report import report;"
+        "import sys; from pathlib import Path; from harness.reporting.report import report;"
         f"summary = report(Path({str(tmp_path / 'runs')!r}), Path({str(tmp_path / 'out')!r}));"
         "heavy = sorted({m.split('.')[0] for m in sys.modules} & {'torch', 'stable_baselines3', "
         "'sb3_contrib', 'custom_policies', 'gymnasium'});"

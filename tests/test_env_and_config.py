@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 import torch as th
 
-from harness.config import list_experiments, load_experiment
-from harness.envs import make_env
-from harness.errors import HarnessError
+from harness.config.experiment import list_experiments, load_experiment
+from harness.core.errors import HarnessError
+from harness.envs.make import make_env
 from tests.conftest import build
 
 

@@ -12,10 +12,10 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gymnasium_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from harness.config import dump_run_config, load_experiment
-from harness.envs import make_env, make_vec_env
-from harness.errors import HarnessError
-from harness.pixels import FastPixelObservation, PixelObservation, VecFastPixels
+from harness.config.experiment import dump_run_config, load_experiment
+from harness.core.errors import HarnessError
+from harness.envs.make import make_env, make_vec_env
+from harness.envs.pixels import FastPixelObservation, PixelObservation, VecFastPixels
 
 AGREEMENT = 0.999  # the bar; anti-aliased edge pixels are the only mismatches it allows
 X_MAX, THETA_MAX = 2.4, 0.2095  # the non-terminal box

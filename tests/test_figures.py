@@ -10,9 +10,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from harness.figures import line_style
-from harness.report import cpu_text, report
-from harness.stats import bootstrap_band, probability_of_improvement, probability_of_improvement_ci
+from harness.core.stats import bootstrap_band, probability_of_improvement, probability_of_improvement_ci
+from harness.reporting.figures import line_style
+from harness.reporting.report import cpu_text, report
 
 HEADER = "episode,timesteps,score,reward,loss,accuracy,q_value,epsilon,wall_s\n"
 

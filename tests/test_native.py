@@ -11,10 +11,10 @@ from pathlib import Path
 import pytest
 import torch as th
 
-from custom_policies import native
-from custom_policies.lean import flushed_denormals
-from custom_policies.native import torch_rmsprop
-from custom_policies.optimizers import ChunkedRMSprop
+from custom_policies.speed import native
+from custom_policies.speed.lean import flushed_denormals
+from custom_policies.speed.native import RMSpropHyper, torch_rmsprop
+from custom_policies.speed.rmsprop import ChunkedRMSprop
 
 ROOT = Path(__file__).resolve().parent.parent
 HAS_COMPILER = shutil.which(os.environ.get("CC") or "cc") is not None
@@ -38,27 +38,28 @@ def test_native_rmsprop_is_torchs_kernels_bit_for_bit(flush, floor):
         theirs = [t.clone() for t in (param, grad, square_avg)]
         with flushed_denormals(flush):
             for _ in range(4):
-                assert native.rmsprop_update(*ours, alpha=0.95, eps=0.01, lr=2.5e-4, floor=floor)
-                torch_rmsprop(*theirs, alpha=0.95, eps=0.01, lr=2.5e-4, floor=floor)
+                assert native.rmsprop_update(
+                    *ours, RMSpropHyper(alpha=0.95, eps=0.01, lr=2.5e-4, floor=floor)
+                )
+                torch_rmsprop(*theirs, RMSpropHyper(alpha=0.95, eps=0.01, lr=2.5e-4, floor=floor))
         assert th.equal(ours[0], theirs[0]) and th.equal(ours[2], theirs[2])
 
 
 def test_native_kernel_refuses_what_it_does_not_cover():
     """Non-contiguous, float64 or mismatched tensors are left to torch's kernels, untouched."""
     param, grad, square_avg = th.ones(8, 2), th.ones(8, 2), th.zeros(8, 2)
-    assert not native.rmsprop_update(param.t(), grad.t(), square_avg.t(), 0.95, 0.01, 1e-3, None)
-    assert not native.rmsprop_update(
-        param.double(), grad.double(), square_avg.double(), 0.95, 0.01, 1e-3, None
-    )
-    assert not native.rmsprop_update(param, grad[:4], square_avg, 0.95, 0.01, 1e-3, None)
+    hyper = RMSpropHyper(0.95, 0.01, 1e-3, None)
+    assert not native.rmsprop_update(param.t(), grad.t(), square_avg.t(), hyper)
+    assert not native.rmsprop_update(param.double(), grad.double(), square_avg.double(), hyper)
+    assert not native.rmsprop_update(param, grad[:4], square_avg, hyper)
     assert th.equal(param, th.ones(8, 2)) and th.equal(square_avg, th.zeros(8, 2))
 
 
 FALLBACK_SCRIPT = """
 import warnings
 import torch as th
-from custom_policies import native
-from custom_policies.optimizers import ChunkedRMSprop
+from custom_policies.speed import native
+from custom_policies.speed.rmsprop import ChunkedRMSprop
 start = th.randn(3000, generator=th.Generator().manual_seed(0))
 ours, torchs = th.nn.Parameter(start.clone()), th.nn.Parameter(start.clone())
 chunked = ChunkedRMSprop([ours], lr=1e-3, alpha=0.95, eps=0.01)
@@ -76,12 +77,15 @@ print(len(ours_warnings), *ours_warnings)
 """
 
 
-@pytest.mark.parametrize("setting", ["no compiler", "HARNESS_NATIVE=0"])
+@pytest.mark.slow
+@pytest.mark.parametrize("setting", ["no compiler", "HARNESS_SPEED_OFF=native"])
 def test_without_the_native_kernel_torchs_kernels_give_the_same_result(tmp_path, setting):
     """No C compiler: one warning line that says why, then torch's kernels (torch's RMSprop, bit for
-    bit). HARNESS_NATIVE=0: the same, without a warning; nothing is built."""
+    bit). HARNESS_SPEED_OFF=native: the same, without a warning; nothing is built."""
     cache = tmp_path / "cache"
-    extra = {"CC": str(tmp_path / "no-compiler")} if setting == "no compiler" else {"HARNESS_NATIVE": "0"}
+    extra = (
+        {"CC": str(tmp_path / "no-compiler")} if setting == "no compiler" else {"HARNESS_SPEED_OFF": "native"}
+    )
     env = {**os.environ, "HARNESS_NATIVE_CACHE": str(cache), **extra}
     done = subprocess.run(
         [sys.executable, "-c", FALLBACK_SCRIPT],
@@ -102,11 +106,12 @@ def test_without_the_native_kernel_torchs_kernels_give_the_same_result(tmp_path,
     assert not cache.exists()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not HAS_COMPILER, reason="no C compiler: the fallback test covers this machine")
 def test_native_library_is_built_once_into_the_cache(tmp_path):
     """A fresh cache gets one library; a second process loads it without building again."""
     env = {**os.environ, "HARNESS_NATIVE_CACHE": str(tmp_path)}
-    probe = "from custom_policies import native; print(native.available())"
+    probe = "from custom_policies.speed import native; print(native.available())"
     times = []
     for _ in range(2):
         done = subprocess.run(

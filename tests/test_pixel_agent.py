@@ -13,12 +13,12 @@ import torch as th
 from gymnasium import spaces
 
 from custom_policies import KeypointCNN, SmallCNN
-from harness.config import load_experiment
-from harness.errors import HarnessError
-from harness.evaluate import evaluate
-from harness.pixels import PixelObservation
-from harness.report import report
-from harness.train import train
+from harness.config.experiment import load_experiment
+from harness.core.errors import HarnessError
+from harness.envs.pixels import PixelObservation
+from harness.reporting.report import report
+from harness.training.evaluate import evaluate
+from harness.training.train import train
 
 
 def test_keypoints_are_the_soft_argmax_of_each_feature_map():
@@ -42,8 +42,8 @@ def _cartpole_stacks() -> th.Tensor:
     """Real pixel-ppo observations: 10 random-action steps of its 16 fast-renderer envs (so stacks
     with VecFrameStack's zero frames after each reset), and the cart still at each end of the track
     and at the centre, the pole at either limit, 4 times the same frame: (166, 4, 30, 75)."""
-    from harness.envs import make_vec_env
-    from harness.fast_render import Geometry, renderer
+    from harness.envs.fast_render import Geometry, renderer
+    from harness.envs.make import make_vec_env
 
     venv = make_vec_env(load_experiment("pixel-ppo"), 0)
     venv.reset()
@@ -125,7 +125,7 @@ def test_the_live_window_holds_every_cell_a_drawn_pixel_reaches_and_is_a_fractio
     filled with its top-left pixel) lies in live_window's window, and on real stacks that window is
     under a quarter of the 14 x 37 map. The window is on by default, and off for the trunks it does
     not cover."""
-    from custom_policies.keypoint_window import live_window
+    from custom_policies.speed.keypoint_window import live_window
 
     frames = _cartpole_stacks().float()
     space = spaces.Box(0, 1, (4, 30, 75), np.uint8)
@@ -168,7 +168,7 @@ def test_rows_outside_2_to_19_are_never_drawn_and_a_cropped_trunk_ignores_them()
     rows 2-19 ever hold a drawn pixel (the fast renderer's frames are pygame's, tests/test_fast_render.py).
     KeypointCNN(crop_rows=(2, 21)) reads rows 2-20 only: 9 x 37 maps, features unchanged by anything
     in the other rows; a crop of under 3 rows is refused."""
-    from harness.fast_render import Geometry, renderer
+    from harness.envs.fast_render import Geometry, renderer
 
     rng = np.random.default_rng(0)
     states = rng.uniform([-2.5, -3.0, -0.25, -3.0], [2.5, 3.0, 0.25, 3.0], size=(20_000, 4))
@@ -195,7 +195,7 @@ def test_rows_outside_2_to_19_are_never_drawn_and_a_cropped_trunk_ignores_them()
 def test_only_the_paper_cnn_keeps_freed_heap_blocks():
     """keep_freed_memory serves the paper CNN's batches of hundreds of MB; pixel-ppo's small trunk
     took 1.24x as long an update with it (bench_heap), and state rows have no frames."""
-    from harness.train import heap_batches
+    from harness.training.train import heap_batches
 
     assert heap_batches(load_experiment("cnn-dqn"))
     assert not heap_batches(load_experiment("pixel-ppo")) and not heap_batches(load_experiment("ppo"))

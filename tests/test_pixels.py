@@ -11,14 +11,14 @@ import pytest
 import torch as th
 import torch.nn.functional as F
 
-from custom_policies.optimizers import ChunkedRMSprop
-from custom_policies.precision import resolve_precision
-from harness.config import load_experiment
-from harness.envs import make_env, make_vec_env
-from harness.errors import HarnessError
-from harness.pixels import PixelObservation
-from harness.rundir import read_status
-from harness.train import train
+from custom_policies.speed.precision import resolve_precision
+from custom_policies.speed.rmsprop import ChunkedRMSprop
+from harness.config.experiment import load_experiment
+from harness.core.errors import HarnessError
+from harness.envs.make import make_env, make_vec_env
+from harness.envs.pixels import PixelObservation
+from harness.runfolder.status import read_status
+from harness.training.train import train
 from tests.conftest import build
 
 # (x, x_dot, theta, theta_dot): centred, pole near +-12 degrees, cart near +-2.4, and both at once.
@@ -112,6 +112,7 @@ def frames_batch(model, size: int = 8) -> tuple[th.Tensor, th.Tensor]:
     return batch[:-1], batch[1:]
 
 
+@pytest.mark.slow
 def test_paper_cnn_has_the_papers_parameter_count_and_output(paper_cnn):
     assert sum(p.numel() for p in paper_cnn.q_net.parameters()) == 134_063_554
     assert paper_cnn.q_net.features_extractor.features_dim == 261_632
@@ -195,6 +196,7 @@ def test_pixel_config_is_validated():
         load_experiment("cnn-dqn", ["test.batch=0"])
 
 
+@pytest.mark.slow
 def test_cnn_dqn_trains_and_writes_the_full_run_folder(tmp_path):
     """A few hundred env steps of the faithful cnn-dqn with a handful of gradient steps, then the test.
 
@@ -203,9 +205,9 @@ def test_cnn_dqn_trains_and_writes_the_full_run_folder(tmp_path):
     the one-at-a-time test, in seed order, and the first seed's episode is filmed."""
     import dataclasses
 
-    from harness.episodes import held_out_seeds, run_episodes
-    from harness.evaluate import evaluate
-    from harness.safe_load import load_model
+    from harness.envs.episodes import held_out_seeds, run_episodes
+    from harness.training.evaluate import evaluate
+    from harness.training.safe_load import load_model
 
     overrides = ["budget.episodes=11", "algo.learning_starts=220", "test.episodes=3", "test.batch=2"]
     config = load_experiment("cnn-dqn", overrides)  # seed 0: 229 steps

@@ -11,11 +11,11 @@ import torch as th
 from gymnasium import spaces
 
 from custom_policies import PaperPPO, RewardToGoRolloutBuffer
-from harness.callbacks import EPISODE_COLUMNS, EPOCH_COLUMNS
-from harness.config import load_experiment
-from harness.evaluate import evaluate
-from harness.safe_load import load_model
-from harness.train import train
+from harness.config.experiment import load_experiment
+from harness.training.callbacks import EPISODE_COLUMNS, EPOCH_COLUMNS
+from harness.training.evaluate import evaluate
+from harness.training.safe_load import load_model
+from harness.training.train import train
 from tests.conftest import build
 
 
@@ -151,6 +151,7 @@ def test_critic_optimizer_survives_save_and_load(tmp_path):
     assert th.equal(saved["state"][first]["exp_avg"], restored["state"][first]["exp_avg"])
 
 
+@pytest.mark.slow
 def test_ppo_learns_on_a_reduced_budget(tmp_path):
     config = load_experiment("ppo", ["budget.timesteps=16000", "test.episodes=20"])
     run_dir = train(config, 0, tmp_path / "run", progress_bar=False)
@@ -189,8 +190,8 @@ def test_comparison_rows_train_through_the_same_commands(tmp_path, experiment, s
 @pytest.mark.parametrize("experiment", ["ppo", "ppo-sb3", "trpo-zoo"])
 def test_nan_logits_stop_training_with_torchs_message(experiment):
     """The lean rollout draws without multinomial's per-step check; RefusesNanRollouts refuses the
-    rollout instead, with the error a trial's guard already catches (harness.tune.CAUGHT)."""
-    from harness.tune import CAUGHT
+    rollout instead, with the error a trial's guard already catches (harness.tuning.tune.CAUGHT)."""
+    from harness.tuning.tune import CAUGHT
 
     model = build(experiment, "algo.n_steps=64", "algo.batch_size=64")
     with th.no_grad():

@@ -1,4 +1,4 @@
-"""PeerMedianPruner: Optuna's median rule with running peers counted (harness.pruning)."""
+"""PeerMedianPruner: Optuna's median rule with running peers counted (harness.tuning.pruning)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import optuna
 import pytest
 from optuna.trial import TrialState, create_trial
 
-from harness.pruning import PeerMedianPruner
-from harness.tune import make_pruner
+from harness.tuning.pruning import PeerMedianPruner
+from harness.tuning.tune import make_pruner
 
 
 def _completed(study: optuna.Study, values: dict[int, float]) -> None:

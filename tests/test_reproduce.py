@@ -15,12 +15,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from harness.config import list_experiments, load_experiment
-from harness.pool import Event
-from harness.progress import Budget, MatrixProgress
-from harness.reproduce import ReproduceSettings, estimate_s, matrix, quick_overrides
-from harness.rundir import read_status
-from harness.stats import iqm, mean_ci
+from harness.config.experiment import list_experiments, load_experiment
+from harness.core.stats import iqm, mean_ci
+from harness.execution.pool import Event
+from harness.execution.progress import Budget, MatrixProgress
+from harness.execution.reproduce import ReproduceSettings, estimate_s, matrix, quick_overrides
+from harness.runfolder.status import read_status
 from tests.quick_run import comparable, finish, reproduce
 
 RUNS = [f"{exp}/seed-{seed}" for exp in ("dqn-initial", "ppo") for seed in (0, 1)]
@@ -63,6 +63,7 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # a shell's background job (nohup ... &)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", ["sigint", "sigterm", "sigkill"])
 def test_interrupted_reproduce_resumes_to_the_same_summary(tmp_path, uninterrupted, how):
     """Ctrl-C; a scheduler's SIGTERM to a background run (SIGINT ignored); a kill: each resumes."""
@@ -179,6 +180,7 @@ def test_estimate_is_the_median_of_finished_runs_read_by_column_name(tmp_path):
     assert estimate_s(job, quick=False) == 20.0 + 5.0  # median training time + the test
 
 
+@pytest.mark.slow
 def test_report_and_reproduce_have_help():
     for module in ("harness.reproduce", "harness.report"):
         result = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True, text=True)
@@ -219,7 +221,7 @@ def test_a_workers_second_sigint_cannot_break_into_the_record_of_the_first():
     script = textwrap.dedent(
         """
         import os, signal, sys, time
-        from harness.pool import _interrupt_once
+        from harness.execution.pool import _interrupt_once
         signal.signal(signal.SIGINT, _interrupt_once)
         try:
             os.kill(os.getpid(), signal.SIGINT)
@@ -234,3 +236,9 @@ def test_a_workers_second_sigint_cannot_break_into_the_record_of_the_first():
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert done.stdout.split() == ["recorded"] and "Traceback" not in done.stderr
+
+
+def test_reproduce_set_reaches_every_job_and_is_validated():
+    jobs = matrix(ReproduceSettings(seeds=2, only=("dqn-initial",), overrides=("algo.compile=true",)))
+    assert [job.overrides for job in jobs] == [("algo.compile=true",)] * 2
+    assert load_experiment("dqn-initial", jobs[0].overrides).algo["compile"] is True

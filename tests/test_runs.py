@@ -12,12 +12,12 @@ from pathlib import Path
 
 import pytest
 
-from harness.callbacks import EPISODE_COLUMNS
-from harness.config import load_experiment
-from harness.errors import HarnessError
-from harness.evaluate import evaluate
-from harness.rundir import read_status
-from harness.train import train
+from harness.config.experiment import load_experiment
+from harness.core.errors import HarnessError
+from harness.runfolder.status import read_status
+from harness.training.callbacks import EPISODE_COLUMNS
+from harness.training.evaluate import evaluate
+from harness.training.train import train
 
 FAST = ("policy.net_arch=[32, 32]", "test.episodes=5")
 
@@ -64,6 +64,7 @@ def test_same_seed_same_scores(tmp_path):
     assert evaluate(first)["scores"] == evaluate(second)["scores"]
 
 
+@pytest.mark.slow
 def test_ddqn_v2_learns_on_a_short_budget(tmp_path):
     """Random play scores about 22; 80 episodes of the paper's best DDQN score far more."""
     config = load_experiment("ddqn-v2", ["budget.episodes=80", "test.episodes=20"])
@@ -75,6 +76,7 @@ def test_ddqn_v2_learns_on_a_short_budget(tmp_path):
     assert 0.5 < sum(accuracy[-20:]) / 20 <= 1.0
 
 
+@pytest.mark.slow
 def test_cli_writes_the_run_folder_and_test_json(tmp_path):
     run_dir = tmp_path / "cli-run"
     result = cli(
@@ -190,6 +192,7 @@ def test_bad_input_gives_one_line_and_exit_2(tmp_path, args):
     assert sorted(p.name for p in run_dir.iterdir()) == ["keep.txt"]
 
 
+@pytest.mark.slow
 def test_every_command_has_help():
     for module in ("harness.train", "harness.evaluate", "harness.experiments"):
         result = cli(module, "--help")

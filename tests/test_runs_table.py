@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from harness.errors import HarnessError
+from harness.core.errors import HarnessError
 from harness.runs import compare, main, table
 
 HEADER = "episode,timesteps,score,reward,loss,accuracy,q_value,epsilon,wall_s\n"

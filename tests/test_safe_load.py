@@ -12,11 +12,11 @@ import pytest
 import torch as th
 
 from custom_policies import PaperDQN
-from harness.config import list_experiments, load_experiment
-from harness.errors import HarnessError
-from harness.evaluate import evaluate
-from harness.safe_load import BUILDERS, load_model, serialized_entries
-from harness.train import train
+from harness.config.experiment import list_experiments, load_experiment
+from harness.core.errors import HarnessError
+from harness.training.evaluate import evaluate
+from harness.training.safe_load import BUILDERS, load_model, serialized_entries
+from harness.training.train import train
 from tests.conftest import build
 
 

@@ -1,6 +1,6 @@
 """The SB3 rows on the harness's lean path learn what SB3's and sb3-contrib's own classes learn.
 
-Method sb3-dqn runs PaperDQN with SB3's targets, loss and schedule (harness.methods.SB3_DQN), method
+Method sb3-dqn runs PaperDQN with SB3's targets, loss and schedule (harness.config.methods.SB3_DQN), method
 qrdqn runs LeanQRDQN, and method sb3-ppo runs LeanPPO: each writes its networks' gradients out
 instead of running autograd's engine over them. Method trpo runs LeanTRPO, sb3-contrib's update on
 the lean rollout forward. Each row here trains once through the harness and once with the
@@ -22,15 +22,15 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
 from custom_policies.dqn.dqn import PaperDQN
-from custom_policies.flat import ALIGNMENT
-from custom_policies.flushing import FlushingDQN, FlushingQRDQN
 from custom_policies.ppo import LeanPPO
 from custom_policies.qrdqn import LeanQRDQN
 from custom_policies.qrdqn.losses import quantile_huber_loss_and_grad
+from custom_policies.speed.flat import ALIGNMENT
+from custom_policies.speed.flushing import FlushingDQN, FlushingQRDQN
 from custom_policies.trpo import LeanTRPO
-from harness.build import algo_kwargs, policy_kwargs
-from harness.config import load_experiment
-from harness.envs import make_vec_env
+from harness.config.experiment import load_experiment
+from harness.envs.make import make_vec_env
+from harness.training.build import algo_kwargs, policy_kwargs
 from tests.conftest import build
 
 # Budgets shrunk so that a run makes a few hundred gradient steps; every other setting is the row's.

@@ -19,23 +19,15 @@ from optuna.storages import JournalStorage, RetryHeartbeatStaleTrialCallback
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
 
-from harness.build import build_model
-from harness.config import STATE_TEST_BATCH, load_experiment
-from harness.envs import make_vec_env
-from harness.errors import HarnessError
-from harness.study import (
-    STUDIES_DIR,
-    TrialGuard,
-    build_config,
-    first_choices,
-    load_study,
-    objective_value,
-    run_trial,
-    value_bound,
-)
-from harness.study_outputs import FINISHED
-from harness.tune import TuneSettings, run_study
-from harness.yamlio import read_mapping
+from harness.config.experiment import STATE_TEST_BATCH, load_experiment
+from harness.core.errors import HarnessError
+from harness.core.yamlio import read_mapping
+from harness.envs.make import make_vec_env
+from harness.training.build import build_model
+from harness.tuning.objective import TrialGuard, objective_value, run_trial, value_bound
+from harness.tuning.outputs import FINISHED
+from harness.tuning.study import STUDIES_DIR, build_config, first_choices, load_study
+from harness.tuning.tune import TuneSettings, run_study
 from tests.quick_run import default_sigint
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -139,6 +131,7 @@ def test_a_bad_trial_section_fails_naming_the_key(tmp_path, trial_line, message)
         load_study(str(path))
 
 
+@pytest.mark.slow
 def test_resume_adds_exactly_the_missing_trials(tmp_path):
     first = tune(TINY, "--trials", "3", cwd=tmp_path)
     assert first.returncode == 0, first.stderr
@@ -189,6 +182,7 @@ def test_pruning_fires_on_a_clearly_worse_trial(tmp_path):
     assert max(trial.intermediate_values.values()) < 50
 
 
+@pytest.mark.slow
 def test_nan_trials_are_pruned_with_the_reason_and_the_study_goes_on(tmp_path):
     result = tune(NAN, "--trials", "2", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
@@ -219,6 +213,7 @@ def test_a_diverged_q_network_is_pruned_with_the_reason_before_it_burns_its_budg
     assert TrialGuard(study.ask(), [], 0, study_def)(result, model)  # no config: no bound
 
 
+@pytest.mark.slow
 def test_two_workers_share_one_postgres_study(tmp_path, postgres_url):
     args = (TINY, "--storage", postgres_url, "--study-name", "shared", "--trials", "6")
     workers = [tune(*args, cwd=tmp_path, wait=False) for _ in range(2)]
@@ -231,6 +226,7 @@ def test_two_workers_share_one_postgres_study(tmp_path, postgres_url):
     assert len({t.user_attrs["worker"] for t in finished}) == 2
 
 
+@pytest.mark.slow
 def test_killed_worker_trial_is_failed_and_retried(tmp_path, postgres_url):
     name = "killed"
     worker_args = (
@@ -277,9 +273,10 @@ def test_killed_worker_trial_is_failed_and_retried(tmp_path, postgres_url):
     assert len(study.get_trials(states=(TrialState.COMPLETE, TrialState.PRUNED))) >= 3
 
 
+@pytest.mark.slow
 def test_a_dead_workers_trial_is_failed_at_the_end_and_a_beating_one_is_left_alone(tmp_path, postgres_url):
     """Optuna fails stale trials only when a trial starts; settle_running does it when a study ends."""
-    from harness.storage import open_storage, settle_running
+    from harness.tuning.storage import open_storage, settle_running
 
     storage = open_storage(postgres_url, tmp_path, heartbeat=1, grace=1)
     study = optuna.create_study(study_name="settle", storage=storage)
@@ -323,6 +320,7 @@ def test_bad_storage_or_method_is_one_line_and_exit_2(tmp_path, args):
     assert "Traceback" not in result.stderr
 
 
+@pytest.mark.slow
 def test_two_local_jobs_share_the_journal_file(tmp_path):
     result = tune(TINY, "--trials", "4", "--jobs", "2", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
@@ -372,6 +370,7 @@ def test_run_study_as_a_library_call(tmp_path, monkeypatch):
     assert journal.is_file()
 
 
+@pytest.mark.slow
 def test_the_storage_password_never_reaches_output_or_files(tmp_path, postgres_url):
     """The README's plain postgresql:// form, with a password (the test server trusts loopback)."""
     password = "Pw-that-must-never-show-9731"
@@ -385,8 +384,8 @@ def test_the_storage_password_never_reaches_output_or_files(tmp_path, postgres_u
 
 
 def test_enqueue_tries_a_rows_params_first_and_refuses_what_the_space_lacks(tmp_path, monkeypatch):
-    from harness.study import load_study, overrides_for, space_params
-    from harness.tune import enqueued_params
+    from harness.tuning.study import load_study, overrides_for, space_params
+    from harness.tuning.tune import enqueued_params
 
     dqn = load_study("dqn")
     params = enqueued_params(dqn, "dqn-tuned")  # the committed row's provenance.params
@@ -443,7 +442,7 @@ import optuna
 from optuna.storages import JournalStorage
 from optuna.storages.journal import JournalFileBackend
 from optuna.storages.journal._storage import JournalOperation
-from harness.errors import HeldStops
+from harness.core.cli import HeldStops
 
 window, held = sys.argv[1], sys.argv[2] == "held"
 
@@ -506,6 +505,7 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # as a shell's background job (nohup ... &) starts
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("how", ["ctrl-c", "sigterm"])
 def test_an_interrupted_study_is_one_message_and_its_exit_status_then_resumes(tmp_path, how):
     """Ctrl-C reaches the whole process group, as a terminal sends it; a scheduler's SIGTERM reaches

@@ -1,8 +1,8 @@
-"""Robust tuning (issue 11): multi-seed trials, their aggregate and pruning, and the validation stage."""
+"""Tuning for robust configurations: multi-seed trials, their aggregate and pruning, the final objective,
+the wall-time constraint, and the validation stage (harness.tuning.validation)."""
 
 from __future__ import annotations
 
-import csv
 import os
 import signal
 import subprocess
@@ -14,17 +14,27 @@ import optuna
 import pytest
 from optuna.trial import TrialState
 
-from harness.config import load_experiment
-from harness.episodes import EVAL_SEED_BASE, SELECTION_SEED_BASE, TEST_SEED_BASE, held_out_seeds, run_episodes
-from harness.errors import HarnessError
-from harness.rundata import read_test
-from harness.study import aggregate, load_study, run_trial, trial_seeds
-from harness.tune import TuneSettings, run_study
-from harness.validation import VALIDATION_SEEDS, Candidate, choose
-from harness.yamlio import read_mapping
+from harness.config.experiment import load_experiment
+from harness.core.yamlio import read_mapping
+from harness.envs.episodes import (
+    EVAL_SEED_BASE,
+    SELECTION_SEED_BASE,
+    TEST_SEED_BASE,
+    held_out_seeds,
+    run_episodes,
+)
+from harness.runfolder.data import read_test
+from harness.tuning.objective import aggregate, run_trial, trial_seeds
+from harness.tuning.study import load_study
+from harness.tuning.tune import TuneSettings, run_study
+from harness.tuning.validation import VALIDATION_SEEDS, Candidate, choose
 
 DATA = Path(__file__).parent / "data"
+
+
 TINY = str(DATA / "tiny-study.yaml")
+
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -113,8 +123,8 @@ def test_a_wall_limit_makes_slow_trials_infeasible_and_puts_feasible_ones_first(
     limit; top_trials validates feasible trials before infeasible ones of higher value."""
     from dataclasses import replace
 
-    from harness.rundata import training_seconds
-    from harness.validation import feasible, top_trials
+    from harness.runfolder.data import training_seconds
+    from harness.tuning.validation import feasible, top_trials
 
     study_def = replace(load_study(TINY), wall_limit=1000.0)
     seeds = trial_seeds(3)
@@ -140,8 +150,8 @@ def test_the_final_objective_scores_the_policy_a_run_ends_with_on_the_selection_
     episodes on seeds disjoint from the periodic evaluations' and the test's."""
     from dataclasses import replace
 
-    from harness.safe_load import load_model
-    from harness.study import build_config
+    from harness.training.safe_load import load_model
+    from harness.tuning.study import build_config
 
     study_def = replace(load_study(TINY), objective="final", final_episodes=4)
     seeds = trial_seeds(2)
@@ -163,6 +173,7 @@ def test_the_final_objective_scores_the_policy_a_run_ends_with_on_the_selection_
     )
 
 
+@pytest.mark.slow
 def test_validation_stage_trains_the_top_trials_on_fresh_seeds_and_writes_best_yaml(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     outcome = run_study(
@@ -191,6 +202,7 @@ def test_validation_stage_trains_the_top_trials_on_fresh_seeds_and_writes_best_y
     assert "&id" not in (out / "best.yaml").read_text()  # the optimizer bundle written out, not aliased
 
 
+@pytest.mark.slow
 def test_validation_resumes_after_a_kill(tmp_path):
     """Kill the study's process during validation; the same command keeps the finished runs."""
     command = [
@@ -222,84 +234,8 @@ def test_validation_resumes_after_a_kill(tmp_path):
     assert "validated: trial 0" in second.stdout
 
 
-def test_eval_stop_needs_consecutive_passing_evaluations():
-    from harness.budget import StopOnEvalScore
-
-    config = load_experiment(
-        "dqn-zoo", ["budget.eval_stop={every: 1000, episodes: 10, score: 500, consecutive: 3}"]
-    )
-    stop = config.budget.eval_stop
-    assert stop is not None and stop.consecutive == 3
-    rule = StopOnEvalScore(config, stop.every, stop.episodes, stop.score, stop.consecutive)
-    assert rule.on_result is not None
-    means = [500.0, 480.0, 500.0, 500.0, 500.0]  # one lucky 500, a miss, then three in a row
-    keep = [
-        rule.on_result({"timesteps": 1000.0 * i, "wall_s": 0.0, "mean": m}, None) for i, m in enumerate(means)
-    ]
-    assert keep == [True, True, True, True, False]
-    assert (
-        load_experiment(
-            "dqn-zoo", ["budget.eval_stop={every: 1000, episodes: 10, score: 500}"]
-        ).budget.eval_stop.consecutive
-        == 1
-    )
-    for bad in ("consecutive: 0", "consecutive: 1.5", "patience: 2"):
-        with pytest.raises(HarnessError, match="budget.eval_stop must be"):
-            load_experiment("dqn-zoo", [f"budget.eval_stop={{every: 1000, episodes: 10, score: 500, {bad}}}"])
-
-
-def test_keep_best_leaves_the_model_of_the_best_evaluation_when_the_stop_never_fires(tmp_path):
-    from harness.episodes import EVAL_SEED_BASE, run_episodes
-    from harness.safe_load import load_model
-    from harness.train import train
-
-    def trained(keep_best: str, confirm: str = "") -> tuple[list[dict[str, str]], float]:
-        config = load_experiment(
-            "ddqn-initial",
-            [
-                "policy.net_arch=[32, 32]",
-                "test.episodes=5",
-                "budget.episodes=null",
-                "budget.timesteps=3000",
-                "budget.stop_score=null",
-                f"budget.eval_stop={{every: 250, episodes: 2, score: 500, keep_best: {keep_best}{confirm}}}",
-            ],
-        )
-        run_dir = train(config, 0, tmp_path / f"{keep_best}{len(confirm)}", progress_bar=False)
-        with open(run_dir / "evaluations.csv", newline="") as handle:
-            evaluations = list(csv.DictReader(handle))
-        model = load_model(config, run_dir / "model.zip")  # what the test and the user get
-        again = run_episodes(model, config, held_out_seeds(5 if confirm else 2, EVAL_SEED_BASE))
-        return evaluations, sum(again) / len(again)
-
-    evaluations, kept_mean = trained("true")
-    means = [float(row["mean"]) for row in evaluations]
-    kept = [row for row in evaluations if row["kept"] == "1"]
-    assert len(evaluations) == 12 and len(kept) == 1
-    assert float(kept[0]["mean"]) == max(means) > means[-1]  # this run drifted down after its best
-    assert kept_mean == max(means)  # model.zip holds the best evaluation's parameters
-    evaluations, last_mean = trained("false")
-    assert [float(row["mean"]) for row in evaluations] == means  # keeping costs the training nothing
-    assert last_mean == means[-1] and evaluations[-1]["kept"] == "1"
-
-    # confirm: a would-be best plays 3 more episodes, and the kept one is the best over all 5
-    evaluations, kept_mean = trained("true", ", confirm: 3")
-    assert [float(row["mean"]) for row in evaluations] == means  # confirming costs the training nothing
-    confirmed = [row for row in evaluations if row["confirmed"]]
-    assert confirmed[0] is evaluations[0] and len(confirmed) < len(evaluations)
-    for index, row in enumerate(evaluations):  # confirmed exactly where the 2-episode mean reached the best
-        before = [float(r["confirmed"]) for r in evaluations[:index] if r["confirmed"]]
-        assert bool(row["confirmed"]) == (not before or float(row["mean"]) >= max(before))
-    kept = [row for row in evaluations if row["kept"] == "1"]
-    assert len(kept) == 1 and float(kept[0]["confirmed"]) == max(float(r["confirmed"]) for r in confirmed)
-    assert kept_mean == pytest.approx(float(kept[0]["confirmed"]), abs=0.005)  # all 5 episodes, replayed
-    for bad in ("keep_best: 1", "confirm: 3", "keep_best: true, confirm: 0", "keep_best: true, confirm: 1.5"):
-        with pytest.raises(HarnessError, match="budget.eval_stop must be"):
-            load_experiment("dqn-zoo", [f"budget.eval_stop={{every: 1000, episodes: 10, score: 500, {bad}}}"])
-
-
 def test_enqueued_trials_are_validated_whatever_their_value():
-    from harness.validation import top_trials
+    from harness.tuning.validation import top_trials
 
     study = optuna.create_study(direction="maximize")
     distribution = {"x": optuna.distributions.FloatDistribution(0.0, 1.0)}

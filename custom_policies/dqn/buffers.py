@@ -12,6 +12,8 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import VecNormalize
 
+from custom_policies import speed
+
 
 class LeanReplayBuffer(ReplayBuffer):
     """SB3's ``ReplayBuffer``, with the same samples and the same random draws, made cheaper.
@@ -52,7 +54,8 @@ def lean_buffer_class(algorithm: OffPolicyAlgorithm) -> type[ReplayBuffer] | Non
     SB3 would build its plain ``ReplayBuffer`` (no class given, one-step returns, no dict
     observations), else the class it was given (None: SB3 picks its own)."""
     if (
-        algorithm.replay_buffer_class is None
+        speed.enabled("lean")
+        and algorithm.replay_buffer_class is None
         and algorithm.n_steps == 1
         and not isinstance(algorithm.observation_space, spaces.Dict)
     ):

@@ -3,7 +3,7 @@
 For the paper's 4-512-256-64-2 network at batch 32 a gradient step is a few dozen small kernels;
 autograd's graph building and engine cost about as much as the matrix products. Here the forward
 pass of the batch of s keeps each layer's input, the loss's gradient is autograd's own formula
-(``mse_loss_backward`` and the like), and :func:`~custom_policies.dense.dense_backward` runs the
+(``mse_loss_backward`` and the like), and :func:`~custom_policies.speed.dense.dense_backward` runs the
 network's backward, so the gradients are autograd's bit for bit (tested on every loss and target
 mode). Anything this does not cover (dueling heads, other activations, SB3's own Q-network) goes
 through autograd.
@@ -21,8 +21,9 @@ from __future__ import annotations
 import torch as th
 from torch import nn
 
-from custom_policies.dense import dense_backward
+from custom_policies.dqn.losses import keras_accuracy, loss_and_grad, next_state_values, td_targets
 from custom_policies.dqn.policies import PaperQNetwork, dense_values
+from custom_policies.speed.dense import dense_backward
 
 
 class DenseGradient:
@@ -76,7 +77,7 @@ class DenseGradient:
 
     def backward(self, grad: th.Tensor, inputs: list[th.Tensor]) -> None:
         """Write each parameter's gradient of the loss whose gradient with respect to Q is ``grad``
-        (:func:`~custom_policies.dense.dense_backward`; ``grad`` may cover the first rows only), the
+        (:func:`~custom_policies.speed.dense.dense_backward`; ``grad`` may cover the first rows only), the
         features extractor's by autograd from the gradient of its output."""
         features, self._features = self._features, None
         grad_features = dense_backward(self.layers, grad, inputs, "relu", input_grad=features is not None)
@@ -86,3 +87,33 @@ class DenseGradient:
         if grads:
             th._foreach_zero_(grads)  # in place: they may be views of a flat optimizer's buffer
         features.backward(grad_features)
+
+    def step(
+        self,
+        mode: str,
+        loss_name: str,
+        obs: th.Tensor,
+        next_obs: th.Tensor,
+        actions: th.Tensor,
+        rewards: th.Tensor,
+        dones: th.Tensor,
+        discounts: th.Tensor | float,
+    ) -> tuple[th.Tensor, th.Tensor]:
+        """PaperDQN's loss and accuracy for target ``mode`` and loss ``loss_name``, with the gradients
+        written (autograd's, bit for bit): the dense layers without autograd, a features extractor
+        before them through it. In ``target`` mode s' goes through the target network only; else s
+        and s' take one pass of the online network (one call per layer, the same rows)."""
+        with th.no_grad():
+            if mode == "target":
+                q_values, inputs = self.forward(obs)
+                next_online = None
+            else:
+                both, inputs = self.forward(obs, next_obs)
+                q_values, next_online = both[: len(obs)], both[len(obs) :]
+            next_values = next_state_values(mode, next_online, lambda: self.target_values(next_obs))
+            actions = actions.long()
+            targets = td_targets(rewards, dones, discounts, next_values)
+            loss, grad, target_vector = loss_and_grad(loss_name, q_values, actions, targets)
+            accuracy = keras_accuracy(q_values, actions, targets, target_vector)
+            self.backward(grad, inputs)
+        return loss, accuracy

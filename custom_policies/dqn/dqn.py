@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Literal, get_args
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 import torch as th
-import torch.nn.functional as F
 from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.policies import BasePolicy
@@ -14,19 +13,26 @@ from stable_baselines3.common.save_util import load_from_zip_file
 from stable_baselines3.common.utils import polyak_update
 from torch import nn
 
-from custom_policies.compiled import CompiledStep
+from custom_policies import speed
 from custom_policies.dqn.buffers import lean_buffer_class
 from custom_policies.dqn.dense_step import DenseGradient
-from custom_policies.dqn.losses import LOSSES, Loss, keras_accuracy, loss_and_grad, td_targets
+from custom_policies.dqn.losses import (
+    LOSSES,
+    TARGET_MODES,
+    Loss,
+    TargetMode,
+    autograd_loss,
+    keras_accuracy,
+    next_state_values,
+    td_targets,
+)
 from custom_policies.dqn.policies import PaperQNetwork, PaperQPolicy, dense_layers
-from custom_policies.flat import clip_grad_norm, lean_step
-from custom_policies.flushing import FlushingDQN
 from custom_policies.metrics import ReportsStepMetrics, RunningMeans
-from custom_policies.optimizers import compilable_step, flat_counterpart
-from custom_policies.precision import Precision, resolve_precision
-
-TargetMode = Literal["online", "target", "double"]
-TARGET_MODES: tuple[str, ...] = get_args(TargetMode)
+from custom_policies.speed.compiled import CompiledStep
+from custom_policies.speed.flat import clip_grad_norm, lean_step
+from custom_policies.speed.flushing import FlushingDQN
+from custom_policies.speed.optimizers import compilable_step, flat_counterpart
+from custom_policies.speed.precision import Precision, resolve_precision
 
 
 class PaperDQN(ReportsStepMetrics, FlushingDQN):
@@ -48,13 +54,13 @@ class PaperDQN(ReportsStepMetrics, FlushingDQN):
     :param channels_last: convert a convolutional Q-network to torch's channels_last layout.
     :param compile: run each gradient step's loss (forward, targets, loss, accuracy; autograd then
         runs its compiled backward) and the optimizer's update through ``torch.compile``
-        (:class:`~custom_policies.compiled.CompiledStep`: Inductor's disk cache, CUDA graphs on a
+        (:class:`~custom_policies.speed.compiled.CompiledStep`: Inductor's disk cache, CUDA graphs on a
         GPU, eager with one warning where compiling fails). Off by default: on this project's
         2-core CPUs a process pays about 4 s to compile with the cache warm (over 20 s cold) and
         saves about 0.4 ms a gradient step on the paper's network, so it pays only beyond some
         10,000 gradient steps, and compiled kernels change the floating-point order (the eager
         path gives SB3-identical arithmetic). README "Speed" has the measurements.
-    :param flush_denormal: (:class:`~custom_policies.lean.FlushesDenormals`'s, default true) train
+    :param flush_denormal: (:class:`~custom_policies.speed.lean.FlushesDenormals`'s, default true) train
         with denormal floats flushed to zero, as the paper's TensorFlow does. RMSprop's
         square averages of never-updated weights decay into denormals, which make its step several
         times slower; the paper's runs give the same episodes either way.
@@ -225,14 +231,9 @@ class PaperDQN(ReportsStepMetrics, FlushingDQN):
         :param next_online: the online Q(s', .) where the caller already has it.
         """
         with th.no_grad():
-            if self.target_mode == "target":
-                return self.q_net_target(next_obs).max(dim=1).values
-            if next_online is None:
+            if next_online is None and self.target_mode != "target":
                 next_online = self.q_net(next_obs)
-            if self.target_mode == "online":
-                return next_online.max(dim=1).values
-            next_actions = next_online.argmax(dim=1, keepdim=True)
-            return self.q_net_target(next_obs).gather(1, next_actions).squeeze(1)
+            return next_state_values(self.target_mode, next_online, lambda: self.q_net_target(next_obs))
 
     def _q_values_and_targets(self, obs: th.Tensor, next_obs: th.Tensor) -> tuple[th.Tensor, th.Tensor]:
         """Q(s, .) with gradient and the next-state values without."""
@@ -240,41 +241,6 @@ class PaperDQN(ReportsStepMetrics, FlushingDQN):
             return self.q_net(obs), self._next_state_values(next_obs)
         q_values, next_online = self._online_q_values(obs, next_obs)
         return q_values, self._next_state_values(next_obs, next_online)
-
-    def _dense_step(
-        self,
-        dense: DenseGradient,
-        obs: th.Tensor,
-        next_obs: th.Tensor,
-        actions: th.Tensor,
-        rewards: th.Tensor,
-        dones: th.Tensor,
-        discounts: th.Tensor | float,
-    ) -> tuple[th.Tensor, th.Tensor]:
-        """:meth:`_loss_and_accuracy` and its backward pass for a dense ReLU network or head, without
-        autograd for the dense layers (a features extractor before them runs through autograd).
-
-        The gradients written are autograd's, bit for bit (:mod:`custom_policies.dqn.dense_step`).
-        """
-        with th.no_grad():
-            if self.target_mode == "target":  # s' goes through the target network only
-                q_values, inputs = dense.forward(obs)
-                next_values = dense.target_values(next_obs).max(dim=1).values
-            else:  # s and s' in one pass of the online network: one call per layer, the same rows
-                rows = len(obs)
-                both, inputs = dense.forward(obs, next_obs)
-                q_values, next_online = both[:rows], both[rows:]
-                if self.target_mode == "online":
-                    next_values = next_online.max(dim=1).values
-                else:
-                    next_actions = next_online.argmax(dim=1, keepdim=True)
-                    next_values = dense.target_values(next_obs).gather(1, next_actions).squeeze(1)
-            actions = actions.long()
-            targets = td_targets(rewards, dones, discounts, next_values)
-            loss, grad, target_vector = loss_and_grad(self.loss, q_values, actions, targets)
-            accuracy = keras_accuracy(q_values, actions, targets, target_vector)
-            dense.backward(grad, inputs)
-        return loss, accuracy
 
     def _loss_and_accuracy(
         self,
@@ -289,12 +255,7 @@ class PaperDQN(ReportsStepMetrics, FlushingDQN):
         q_values, next_values = self._q_values_and_targets(obs, next_obs)
         actions = actions.long()
         targets = td_targets(rewards, dones, discounts, next_values)
-        if self.loss == "keras_mse":  # untaken actions' entries equal the prediction: zero gradient
-            loss = F.mse_loss(q_values, q_values.detach().scatter(1, actions, targets))
-        elif self.loss == "mse":
-            loss = F.mse_loss(q_values.gather(1, actions), targets)
-        else:
-            loss = F.smooth_l1_loss(q_values.gather(1, actions), targets)
+        loss = autograd_loss(self.loss, q_values, actions, targets)
         with th.no_grad():
             accuracy = keras_accuracy(q_values, actions, targets)
         return loss, accuracy
@@ -319,7 +280,8 @@ class PaperDQN(ReportsStepMetrics, FlushingDQN):
         if self._dense is False:
             self._dense = None
             head = self._convolutional
-            layers = dense_layers(self.q_net, head) if not self.compile else None
+            written = not self.compile and speed.enabled("written")
+            layers = dense_layers(self.q_net, head) if written else None
             target = dense_layers(self.q_net_target, head) if layers is not None else None
             if layers is not None and target is not None:
                 trunks = (self.q_net, self.q_net_target) if head else None
@@ -339,7 +301,7 @@ class PaperDQN(ReportsStepMetrics, FlushingDQN):
             discounts = data.discounts if data.discounts is not None else self.gamma
             batch = (data.observations, data.next_observations, data.actions, data.rewards, data.dones)
             if dense is not None:  # gradients written in place, autograd's bit for bit
-                loss, accuracy = self._dense_step(dense, *batch, discounts)
+                loss, accuracy = dense.step(self.target_mode, self.loss, *batch, discounts)
             else:
                 loss, accuracy = loss_step(*batch, discounts)
                 # Gradients stay allocated (zeroed in place): no fresh gradient buffers at each step.

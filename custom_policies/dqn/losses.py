@@ -1,9 +1,10 @@
-"""The DQN family's losses, TD targets and the paper's accuracy, and each loss's gradient with
-respect to Q(s, .) as autograd computes it (what :class:`~custom_policies.dqn.dense_step.DenseGradient`
-back-propagates)."""
+"""The DQN family's targets (the one place they are computed), losses and the paper's accuracy, and
+each loss's gradient with respect to Q(s, .) as autograd computes it (what
+:class:`~custom_policies.dqn.dense_step.DenseGradient` back-propagates)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Literal, get_args
 
 import torch as th
@@ -11,6 +12,25 @@ import torch.nn.functional as F
 
 Loss = Literal["keras_mse", "mse", "huber"]
 LOSSES: tuple[str, ...] = get_args(Loss)
+TargetMode = Literal["online", "target", "double"]
+TARGET_MODES: tuple[str, ...] = get_args(TargetMode)
+
+
+def next_state_values(
+    mode: str, online_next: th.Tensor | None, target_next: Callable[[], th.Tensor]
+) -> th.Tensor:
+    """The value of s' each target mode bootstraps from: max_a Q'(s', a) (``target``), max_a Q(s', a)
+    (``online``) or Q'(s', argmax_a Q(s', a)) (``double``).
+
+    :param online_next: the online network's Q(s', .); None in ``target`` mode, which does not read it.
+    :param target_next: computes the target network's Q'(s', .), called only where a mode reads it.
+    """
+    if mode == "target":
+        return target_next().max(dim=1).values
+    assert online_next is not None, f"target mode {mode!r} reads the online Q(s', .)"
+    if mode == "online":
+        return online_next.max(dim=1).values
+    return target_next().gather(1, online_next.argmax(dim=1, keepdim=True)).squeeze(1)
 
 
 def keras_accuracy(
@@ -37,6 +57,16 @@ def td_targets(
 ) -> th.Tensor:
     """Y = r + (1 - done) * gamma * next-state value, shape (batch, 1)."""
     return rewards + (1 - dones) * discounts * next_values.reshape(-1, 1)
+
+
+def autograd_loss(loss_name: str, q_values: th.Tensor, actions: th.Tensor, targets: th.Tensor) -> th.Tensor:
+    """The loss of Q(s, .) against the TD targets, with autograd's graph (``keras_mse``: the untaken
+    actions' entries of the target vector equal the prediction, so their gradient is zero)."""
+    if loss_name == "keras_mse":
+        return F.mse_loss(q_values, q_values.detach().scatter(1, actions, targets))
+    if loss_name == "mse":
+        return F.mse_loss(q_values.gather(1, actions), targets)
+    return F.smooth_l1_loss(q_values.gather(1, actions), targets)
 
 
 def loss_and_grad(

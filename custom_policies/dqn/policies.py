@@ -12,8 +12,9 @@ from stable_baselines3.common.type_aliases import PyTorchObs
 from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
 from torch import nn
 
+from custom_policies import speed
 from custom_policies.initializers import init_weights
-from custom_policies.lean import GreedyActions, ShortGreedyPredict, SkipsRedundantModeSwitch
+from custom_policies.speed.lean import GreedyActions, ShortGreedyPredict, SkipsRedundantModeSwitch
 
 
 class PaperQNetwork(QNetwork):
@@ -23,7 +24,7 @@ class PaperQNetwork(QNetwork):
     cast to bf16 (at batch size 1, the cast would cost more than the fp32 product).
     """
 
-    mode_free = True  # its forward never reads self.training (custom_policies.lean)
+    mode_free = True  # its forward never reads self.training (custom_policies.speed.lean)
 
     features_dtype: th.dtype | None = None
 
@@ -45,7 +46,7 @@ class PaperQNetwork(QNetwork):
 class DuelingQNetwork(PaperQNetwork):
     """Q-network whose last layer is split into V (1 unit) and A (n units): Q = V + A - mean(A)."""
 
-    mode_free = True  # its forward never reads self.training (custom_policies.lean)
+    mode_free = True  # its forward never reads self.training (custom_policies.speed.lean)
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
@@ -69,7 +70,7 @@ def dense_layers(q_net: nn.Module, head: bool = False) -> list[nn.Linear] | None
         give the layers of the head alone; by default the network must be those layers alone
         (SB3's FlattenExtractor, no autocast).
     """
-    if type(q_net) not in (PaperQNetwork, QNetwork):  # not a dueling head, nor any other subclass
+    if type(q_net) not in (PaperQNetwork, QNetwork) or not speed.enabled("lean"):  # not a dueling head
         return None
     features_dtype = getattr(q_net, "features_dtype", None)  # SB3's own QNetwork has none
     alone = isinstance(q_net.features_extractor, FlattenExtractor) and features_dtype is None
@@ -115,10 +116,10 @@ class PaperQPolicy(ShortGreedyPredict, SkipsRedundantModeSwitch, DQNPolicy):
     """SB3's DQN policy with a dueling head, a named weight init, and the extractor's autocast dtype.
 
     Mode switches skip SB3's redundant walks, and ``predict`` takes a short path for batched array
-    observations (:mod:`custom_policies.lean`).
+    observations (:mod:`custom_policies.speed.lean`).
     """
 
-    mode_free = True  # its forward never reads self.training (custom_policies.lean)
+    mode_free = True  # its forward never reads self.training (custom_policies.speed.lean)
 
     def __init__(
         self,

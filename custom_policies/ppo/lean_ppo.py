@@ -6,7 +6,7 @@ actor and critic the graph and engine cost more than the arithmetic. :class:`Lea
 same update with the calls autograd itself makes: each network's forward pass without module dispatch
 (:class:`~custom_policies.ppo.policies.LeanActorCritic`), the clipped objective's and the value loss's
 gradients by autograd's own backward formulas, and the networks' backward written out
-(:func:`~custom_policies.dense.dense_backward`). The weights after training are SB3's bit for bit
+(:func:`~custom_policies.speed.dense.dense_backward`). The weights after training are SB3's bit for bit
 (tested against SB3's own ``PPO``); anything this does not cover takes SB3's own ``train``.
 """
 
@@ -22,9 +22,10 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.utils import explained_variance
 
-from custom_policies.flat import clip_grad_norm, lean_step
-from custom_policies.lean import RefusesNanRollouts
+from custom_policies import speed
 from custom_policies.ppo.policies import ActorPass, LeanActorCritic, PaperActorCriticPolicy
+from custom_policies.speed.flat import clip_grad_norm, lean_step
+from custom_policies.speed.lean import RefusesNanRollouts
 
 
 def categorical_entropy(actor: ActorPass) -> th.Tensor:
@@ -58,7 +59,7 @@ class LeanPPO(RefusesNanRollouts, PPO):
             self.action_space, spaces.Discrete
         ):
             return None
-        if self.ent_coef != 0 or self.clip_range_vf is not None:
+        if self.ent_coef != 0 or self.clip_range_vf is not None or not speed.enabled("written"):
             return None
         lean = policy.lean()
         if lean is None or lean.actor_activation is None or lean.critic_activation is None:

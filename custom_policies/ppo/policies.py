@@ -13,19 +13,20 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor
 from torch import nn
 
-from custom_policies.dense import dense_backward
+from custom_policies import speed
 from custom_policies.initializers import init_weights
-from custom_policies.lean import SkipsRedundantModeSwitch, UncheckedCategoricalDistribution
+from custom_policies.speed.dense import dense_backward
+from custom_policies.speed.lean import SkipsRedundantModeSwitch, UncheckedCategoricalDistribution
 
 
 class PaperActorCriticPolicy(SkipsRedundantModeSwitch, ActorCriticPolicy):
     """SB3's actor-critic policy with a named weight init (the paper's Keras PPO used glorot_uniform).
 
     Its mode switches and categorical distributions skip SB3's per-step walks and checks
-    (:mod:`custom_policies.lean`); the numbers are SB3's.
+    (:mod:`custom_policies.speed.lean`); the numbers are SB3's.
     """
 
-    mode_free = True  # its forward never reads self.training (custom_policies.lean)
+    mode_free = True  # its forward never reads self.training (custom_policies.speed.lean)
     _lean: LeanActorCritic | Literal[False] | None = False  # forward's plan; False: not decided yet
 
     def __init__(self, *args: Any, init: str = "sb3", **kwargs: Any) -> None:
@@ -144,6 +145,8 @@ class LeanActorCritic:
         """The lean path for ``policy``, or None where it has anything else (images, an extractor
         other than SB3's flatten, continuous actions, other layers)."""
         extractors = (policy.pi_features_extractor, policy.vf_features_extractor)
+        if not speed.enabled("lean"):
+            return None
         if not isinstance(policy.observation_space, spaces.Box) or len(policy.observation_space.shape) != 1:
             return None
         if not all(type(e) is FlattenExtractor for e in extractors):  # shared or not: no parameters
@@ -179,7 +182,7 @@ class LeanActorCritic:
     def value_loss_and_grad(self, obs: th.Tensor, returns: th.Tensor, scale: float = 1.0) -> th.Tensor:
         """``F.mse_loss(values(obs).flatten(), returns)``, with the critic's gradients of it written
         into its parameters' ``.grad`` (overwritten, not accumulated) as autograd computes them, bit
-        for bit (:func:`~custom_policies.dense.dense_backward`, tested), but with no graph.
+        for bit (:func:`~custom_policies.speed.dense.dense_backward`, tested), but with no graph.
         Needs :attr:`critic_activation`.
 
         :param scale: the loss's weight in the loss autograd would differentiate (SB3's ``vf_coef``
@@ -216,7 +219,7 @@ class LeanActorCritic:
         """PPO's -L_CLIP (``PaperPPO._actor_loss``) of ``actor``'s log-probabilities, with the actor's
         gradients of it written into its parameters' ``.grad`` (overwritten) as autograd computes
         them, bit for bit (tested): each backward formula autograd applies, in its order, down to
-        the logits, then :func:`~custom_policies.dense.dense_backward`. Needs
+        the logits, then :func:`~custom_policies.speed.dense.dense_backward`. Needs
         :attr:`actor_activation`."""
         assert self.actor_activation is not None, "one kind of activation in the actor"
         ratio, unclipped_term, clipped_term = clip_terms(actor.log_prob, old_log_prob, advantages, clip_range)
@@ -264,7 +267,7 @@ class LeanActorCritic:
         else:
             # torch.multinomial's own path for one draw a row, without its checks (two host syncs):
             # argmax of p / q, q ~ Exp(1) from the same generator. NaN logits, which its check would
-            # refuse, are refused once a rollout instead (custom_policies.lean.RefusesNanRollouts).
+            # refuse, are refused once a rollout instead (custom_policies.speed.lean.RefusesNanRollouts).
             rows = probs.reshape(-1, probs.shape[-1])
             noise = th.empty_like(rows).exponential_(1)
             actions = th.div(rows, noise, out=noise).argmax(-1, keepdim=True).T.reshape(probs.shape[:-1])

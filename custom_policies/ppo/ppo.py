@@ -12,11 +12,12 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.policies import BasePolicy
 
-from custom_policies.flat import lean_step
-from custom_policies.lean import RefusesNanRollouts
-from custom_policies.optimizers import flat_counterpart
+from custom_policies import speed
 from custom_policies.ppo.buffers import RewardToGoRolloutBuffer
 from custom_policies.ppo.policies import ActorPass, PaperActorCriticPolicy, clip_terms
+from custom_policies.speed.flat import lean_step
+from custom_policies.speed.lean import RefusesNanRollouts
+from custom_policies.speed.optimizers import flat_counterpart
 
 
 class PaperPPO(RefusesNanRollouts, PPO):
@@ -135,8 +136,9 @@ class PaperPPO(RefusesNanRollouts, PPO):
         assert isinstance(policy, PaperActorCriticPolicy), "checked in _setup_model"
         lean = policy.lean() if isinstance(self.action_space, spaces.Discrete) else None
         # The lean path where each network's backward is written out (one kind of activation).
-        actor_lean = lean if lean is not None and lean.actor_activation is not None else None
-        critic_lean = lean if lean is not None and lean.critic_activation is not None else None
+        written = lean if speed.enabled("written") else None
+        actor_lean = written if written is not None and written.actor_activation is not None else None
+        critic_lean = written if written is not None and written.critic_activation is not None else None
 
         def actor_forward() -> tuple[th.Tensor, ActorPass | None]:
             """The log-probabilities of the taken actions (with a graph, unless the actor's backward

@@ -4,18 +4,18 @@ from __future__ import annotations
 
 from sb3_contrib.qrdqn.policies import QRDQNPolicy
 
-from custom_policies.greedy import greedy_actions
-from custom_policies.lean import GreedyActions, ShortGreedyPredict, SkipsRedundantModeSwitch
+from custom_policies.speed.greedy import greedy_actions
+from custom_policies.speed.lean import GreedyActions, ShortGreedyPredict, SkipsRedundantModeSwitch
 
 
 class LeanQRDQNPolicy(ShortGreedyPredict, SkipsRedundantModeSwitch, QRDQNPolicy):
     """sb3-contrib's ``QRDQNPolicy`` (``MlpPolicy``), the same networks and arithmetic; mode
     switches that change nothing are skipped and ``predict`` of a batch takes a short path
-    (:mod:`custom_policies.lean`). SB3's off-policy loop calls both at every env step."""
+    (:mod:`custom_policies.speed.lean`). SB3's off-policy loop calls both at every env step."""
 
-    mode_free = True  # its forward never reads self.training (custom_policies.lean)
+    mode_free = True  # its forward never reads self.training (custom_policies.speed.lean)
 
     def short_greedy(self) -> GreedyActions | None:
         """QuantileNetwork._predict's arithmetic without module dispatch (argmax of the mean
-        quantile), for a plain dense ReLU quantile network (:mod:`custom_policies.greedy`)."""
+        quantile), for a plain dense ReLU quantile network (:mod:`custom_policies.speed.greedy`)."""
         return greedy_actions(self)

@@ -8,7 +8,7 @@ network's forward passes with F.linear's own ``addmm`` (:func:`~custom_policies.
 the loss and its gradient with respect to the quantiles as sb3-contrib's ``quantile_huber_loss`` and
 autograd's backward of it compute them (:mod:`custom_policies.qrdqn.losses`), and the network's
 backward written out
-(:func:`~custom_policies.dense.dense_backward`, autograd's kernels in autograd's order). The weights
+(:func:`~custom_policies.speed.dense.dense_backward`, autograd's kernels in autograd's order). The weights
 after training are sb3-contrib's bit for bit (tested); a network this does not cover (another
 extractor or activation, a subclass) takes sb3-contrib's own ``train``.
 """
@@ -24,18 +24,19 @@ from sb3_contrib import QRDQN
 from stable_baselines3.common.policies import BasePolicy
 from torch import nn
 
-from custom_policies.dense import dense_backward
+from custom_policies import speed
 from custom_policies.dqn.buffers import lean_buffer_class
 from custom_policies.dqn.policies import dense_values
-from custom_policies.flat import clip_grad_norm, lean_step
-from custom_policies.flushing import FlushingQRDQN
-from custom_policies.greedy import quantile_layers
 from custom_policies.qrdqn.losses import quantile_huber_loss_and_grad
 from custom_policies.qrdqn.policies import LeanQRDQNPolicy
+from custom_policies.speed.dense import dense_backward
+from custom_policies.speed.flat import clip_grad_norm, lean_step
+from custom_policies.speed.flushing import FlushingQRDQN
+from custom_policies.speed.greedy import quantile_layers
 
 
 class LeanQRDQN(FlushingQRDQN):
-    """sb3-contrib's QR-DQN (with :class:`~custom_policies.lean.FlushesDenormals`) whose ``train``
+    """sb3-contrib's QR-DQN (with :class:`~custom_policies.speed.lean.FlushesDenormals`) whose ``train``
     writes out the quantile network's forward and backward passes; the same weights bit for bit.
 
     Its ``MlpPolicy`` is :class:`~custom_policies.qrdqn.policies.LeanQRDQNPolicy`: sb3-contrib's,
@@ -59,6 +60,8 @@ class LeanQRDQN(FlushingQRDQN):
 
     def _quantile_layers(self) -> tuple[list[nn.Linear], list[nn.Linear]] | None:
         """The online and the target network's layers, where both are plain dense ReLU networks."""
+        if self._layers is False and not speed.enabled("written"):
+            self._layers = None
         if self._layers is False:
             online, target = quantile_layers(self.quantile_net), quantile_layers(self.quantile_net_target)
             self._layers = (online, target) if online is not None and target is not None else None

@@ -7,8 +7,8 @@ from typing import ClassVar
 from sb3_contrib import TRPO
 from stable_baselines3.common.policies import BasePolicy
 
-from custom_policies.lean import RefusesNanRollouts
 from custom_policies.ppo.policies import PaperActorCriticPolicy
+from custom_policies.speed.lean import RefusesNanRollouts
 
 
 class LeanTRPO(RefusesNanRollouts, TRPO):

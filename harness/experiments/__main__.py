@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from harness.config import list_experiments, load_experiment
-from harness.errors import ArgumentParser, run_cli
+from harness.config.experiment import list_experiments, load_experiment
+from harness.core.cli import ArgumentParser, run_cli
 
 
 def main(argv: list[str] | None = None) -> int:

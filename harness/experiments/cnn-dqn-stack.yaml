@@ -11,7 +11,7 @@ description: Double DQN, NatureCNN on 4 stacked 60x150 binarised frames, 4 envs,
 method: ddqn                # Double DQN: Y = r + gamma * Q'(s', argmax_a Q(s', a)) (target_mode double)
 paper_score: null
 group: extra               # kept for reference, not in the default matrix: python -m harness.reproduce --only cnn-dqn-stack
-estimate_s: 2100          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 2100          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: CartPole-v1
   terminal_reward: -100

@@ -4,7 +4,7 @@ description: CNN DQN on single 120x300 binarised frames, the paper's 134M-parame
 method: dqn                 # no target network: Y = r + gamma * max_a Q(s', a) (target_mode online)
 paper_score: 9.31
 group: paper
-estimate_s: 2000          # seconds a run, one torch thread, this 2-core machine (trained 1502-2004 s in docs/results-paper7-2026-12-14)
+estimate_s: 2000          # seconds a run on one torch thread of a 2-core CPU (training takes 1502-2004 s)
 env:
   id: CartPole-v1
   terminal_reward: -100       # on the terminating step only; truncation at 500 keeps +1 and bootstraps
@@ -45,3 +45,5 @@ budget:
 test:
   episodes: 100
   batch: 25                   # 25 test episodes side by side: one forward a step reads the weights once
+provenance:
+  source: "SPEC.md row cnn-dqn, \"Pixel observations\" and the DQN family's shared settings"

@@ -1,15 +1,11 @@
-# SB3 PPO with a CNN policy on stacked binarised frames: the pixel agent that should learn.
-# Not in the paper. Frames are the paper's binarised CartPole render (SPEC.md, "Pixel observations")
-# subsampled to 60 x 150 (downsample 4 from the 400 x 600 render), 4 frames stacked so that
-# velocities are visible. Seed 0, 2 threads alone: test 220.6 in 50 min (8 frames x 3e5 steps:
-# 161.5; 4 frames x 2e5: 105.7; learning per step was the same, the budget decides). Settings follow
-# rl-zoo3's Atari PPO (n_steps 128, 4 epochs, batch 256) with CartPole's horizon (gamma 0.99,
-# GAE 0.95) and the paper's PPO reward (0 on termination).
+# SB3 PPO with a CNN policy on stacked binarised frames (not in the paper).
+# Frames are the paper's binarised CartPole render (SPEC.md, "Pixel observations") subsampled to
+# 60 x 150 (downsample 4 from the 400 x 600 render), 4 frames stacked so that velocities are visible.
 description: SB3 PPO, NatureCNN on 4 stacked 60x150 binarised frames, 8 envs, 5e5 steps
 method: sb3-ppo
 paper_score: null
 group: extra               # kept for reference, not in the default matrix: python -m harness.reproduce --only cnn-ppo
-estimate_s: 3100          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 3100          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: CartPole-v1
   terminal_reward: 0
@@ -35,3 +31,11 @@ budget:
 test:
   episodes: 100
   batch: 25                   # 25 test episodes side by side: one forward a step reads the weights once
+provenance:
+  source: >-
+    rl-zoo3's Atari PPO (n_steps 128, 4 epochs, batch 256) with CartPole's horizon (gamma 0.99, GAE 0.95) and
+    the paper's PPO reward (0 on termination)
+  measured: >-
+    seed 0 on 2 threads alone: test 220.6 in 50 min; 8 frames x 3e5 steps test 161.5 and 4 frames x 2e5 steps
+    105.7 (learning per step is the same, the budget decides)
+  note: "A pixel PPO on NatureCNN, kept for reference outside the default matrix."

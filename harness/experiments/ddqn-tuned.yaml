@@ -1,12 +1,4 @@
-# Validated pick of the 3-seed Optuna study ddqn-fast in studies/ddqn-fast.yaml: the ddqn-wide space, each
-# seed scored by the policy its run ends with over 50 selection episodes (trial.objective: final), worst of
-# 3 seeds, and trials over a 35-s median training wall infeasible (trial.wall_limit). 101 trials (27
-# complete, 74 pruned, 2 failed) in 1496 s with --jobs 2 (python -m harness.tune ddqn-fast --study-name
-# ddqn-fast --storage docs/studies/ddqn-fast/journal.log --trials 100 --timeout 2700 --jobs 2 --sampler-seed
-# 17 --enqueue docs/studies/ddqn-fast/robust-trial-4.yaml --validate 5), then its top 5 and the enqueued
-# trial on 5 validation seeds, chosen by the worst seed, then the mean, then the median wall
-# (docs/studies/ddqn-fast/validation.md: trial 73, 500.0 on all 5, 14.5 s median). It stops after three
-# evaluations in a row of 10 greedy episodes at 500 and otherwise keeps its best-evaluated parameters.
+# The validated pick of the 3-seed Optuna study ddqn-fast (studies/ddqn-fast.yaml).
 description: 'ddqn tuned: study ddqn-fast, trial 73'
 method: ddqn
 paper_score: null
@@ -109,3 +101,18 @@ provenance:
     mean: 500.0
     candidates: 6
     median_training_s: 14.48
+  source: >-
+    studies/ddqn-fast.yaml: the ddqn-wide space, each seed scored by the policy its run ends with over 50
+    selection episodes (trial.objective: final), worst of 3 seeds, and trials over a 35-s median training wall
+    infeasible (trial.wall_limit)
+  command: >-
+    python -m harness.tune ddqn-fast --study-name ddqn-fast --storage docs/studies/ddqn-fast/journal.log
+    --trials 100 --timeout 2700 --jobs 2 --sampler-seed 17 --enqueue
+    docs/studies/ddqn-fast/robust-trial-4.yaml --validate 5
+  study_run: "101 trials (27 complete, 74 pruned, 2 failed) in 1496 s with --jobs 2"
+  selection: >-
+    docs/studies/ddqn-fast/validation.md: the top 5 trials and the enqueued one on 5 validation seeds, chosen
+    by the worst seed, then the mean, then the median wall; trial 73, 500.0 on all 5, 14.5 s median wall
+  note: >-
+    Stops after three evaluations in a row of 10 greedy episodes at 500; a run that never stops keeps its
+    best-evaluated parameters.

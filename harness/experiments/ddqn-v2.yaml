@@ -3,7 +3,7 @@ description: Double DQN, 4-512-256-64-2, Adam lr 1e-3, hard target update per ep
 method: ddqn                # Double DQN: Y = r + gamma * Q'(s', argmax_a Q(s', a)) (target_mode double)
 paper_score: 500.0
 group: paper
-estimate_s: 35          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 35          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: CartPole-v1
   terminal_reward: -100
@@ -34,3 +34,5 @@ budget:
   stop_score: 500
 test:
   episodes: 100
+provenance:
+  source: "SPEC.md row ddqn-v2"

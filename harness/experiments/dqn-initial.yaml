@@ -3,7 +3,7 @@ description: DQN, no target network, 4-512-256-64-2, RMSprop, 100 episodes
 method: dqn                 # no target network: Y = r + gamma * max_a Q(s', a) (target_mode online)
 paper_score: 113.54
 group: paper
-estimate_s: 25          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 25          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: CartPole-v1
   terminal_reward: -100       # on the terminating step only; truncation at 500 keeps +1 and bootstraps
@@ -31,3 +31,5 @@ budget:
   stop_score: 500             # training stops at the first episode that scores 500
 test:
   episodes: 100
+provenance:
+  source: "SPEC.md row dqn-initial and the DQN family's shared settings"

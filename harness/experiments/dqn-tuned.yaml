@@ -1,9 +1,4 @@
-# Validated pick of the 3-seed Optuna study in studies/dqn.yaml (101 trials; python -m harness.tune dqn
-# --study-name dqn-3seed --storage docs/studies/dqn-3seed/journal.log --trials 100 --jobs 2 --enqueue dqn-tuned
-# --validate), copied from its best.yaml: the top 5 trials and the enqueued earlier pick (trial 0, the
-# 2026-12-12 dqn-tuned's params) on 5 validation seeds, chosen by the worst seed
-# (docs/studies/dqn-3seed/validation.md): the earlier pick won. It stops after three evaluations in a
-# row of 10 greedy episodes at 500 and otherwise keeps its best-evaluated parameters.
+# The validated pick of the 3-seed Optuna study dqn-3seed (studies/dqn.yaml).
 description: 'dqn tuned: study dqn-3seed, trial 0'
 method: dqn
 paper_score: null
@@ -95,3 +90,14 @@ provenance:
     worst: 399.34
     mean: 460.16
     candidates: 6
+  source: "studies/dqn.yaml, study dqn-3seed, copied from its best.yaml"
+  command: >-
+    python -m harness.tune dqn --study-name dqn-3seed --storage docs/studies/dqn-3seed/journal.log --trials
+    100 --jobs 2 --enqueue dqn-tuned --validate
+  study_run: "101 trials"
+  selection: >-
+    docs/studies/dqn-3seed/validation.md: the top 5 trials and the enqueued earlier pick (trial 0, the params
+    of the earlier dqn-tuned row) on 5 validation seeds, chosen by the worst seed: the earlier pick wins
+  note: >-
+    Stops after three evaluations in a row of 10 greedy episodes at 500; a run that never stops keeps its
+    best-evaluated parameters.

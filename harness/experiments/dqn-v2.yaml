@@ -3,7 +3,7 @@ description: DQN, no target network, 4-512-256-128-64-32-2, Adam lr 2.5e-4 eps 0
 method: dqn                 # no target network: Y = r + gamma * max_a Q(s', a) (target_mode online)
 paper_score: 137.41
 group: paper
-estimate_s: 90          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 90          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: CartPole-v1
   terminal_reward: -100
@@ -31,3 +31,5 @@ budget:
   stop_score: 500             # the paper stopped at about episode 160
 test:
   episodes: 100
+provenance:
+  source: "SPEC.md row dqn-v2"

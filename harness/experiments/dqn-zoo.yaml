@@ -1,10 +1,9 @@
 # RL Baselines3 Zoo's tuned DQN for CartPole-v1, copied as data.
-# Source: DLR-RM/rl-baselines3-zoo, hyperparams/dqn.yml, key CartPole-v1 (unshaped reward).
 description: rl-zoo3's tuned SB3 DQN (5e4 steps, [256, 256], train_freq 256, 128 gradient steps)
 method: sb3-dqn
 paper_score: null
 group: zoo
-estimate_s: 80          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 80          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: CartPole-v1
   terminal_reward: null
@@ -25,3 +24,6 @@ budget:
   timesteps: 50000
 test:
   episodes: 100
+provenance:
+  source: "rl-zoo3 (DLR-RM/rl-baselines3-zoo) hyperparams/dqn.yml, key CartPole-v1"
+  note: "Zoo trains on the unshaped reward."

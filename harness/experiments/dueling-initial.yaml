@@ -3,7 +3,7 @@ description: Dueling Double DQN (V and A heads), hard target update per episode,
 method: dueling-ddqn        # Double DQN targets, Q = V + A - mean(A) (target_mode double, dueling)
 paper_score: 120.45
 group: paper
-estimate_s: 35          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 35          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: CartPole-v1
   terminal_reward: -100
@@ -33,3 +33,5 @@ budget:
   stop_score: 500
 test:
   episodes: 100
+provenance:
+  source: "SPEC.md row dueling-initial and the DQN family's shared settings"

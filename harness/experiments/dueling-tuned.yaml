@@ -1,11 +1,4 @@
-# Validated pick of the 3-seed Optuna study dueling-fast in studies/dueling-fast.yaml (ddqn-fast's space and
-# terms on the dueling network: each seed scored by its final policy over 50 selection episodes, worst of 3
-# seeds, trials over a 35-s median training wall infeasible). 19 trials (10 complete, 9 pruned) in a 10-min
-# run with --jobs 2 (python -m harness.tune dueling-fast --study-name dueling-fast --storage
-# docs/studies/dueling-fast/journal.log --trials 40 --timeout 600 --jobs 2 --sampler-seed 23 --enqueue
-# docs/studies/ddqn-fast/trial-73.yaml --validate 3); trial 0 is ddqn-fast's validated pick, enqueued. On 5
-# validation seeds it solved all 5 (500.0 500.0 495.2 500.0 500.0, 25.9 s median); trial 11 scored 500.0 on
-# all 5 but at a 36.5-s median, over the limit (docs/studies/dueling-fast/validation.md).
+# The validated pick of the 3-seed Optuna study dueling-fast (studies/dueling-fast.yaml).
 description: 'dueling-ddqn tuned: study dueling-fast, trial 0'
 method: dueling-ddqn
 paper_score: null
@@ -108,3 +101,20 @@ provenance:
     mean: 499.036
     candidates: 3
     median_training_s: 25.88
+  source: >-
+    studies/dueling-fast.yaml: ddqn-fast's space and terms on the dueling network (each seed scored by its
+    final policy over 50 selection episodes, worst of 3 seeds, trials over a 35-s median training wall
+    infeasible)
+  command: >-
+    python -m harness.tune dueling-fast --study-name dueling-fast --storage
+    docs/studies/dueling-fast/journal.log --trials 40 --timeout 600 --jobs 2 --sampler-seed 23 --enqueue
+    docs/studies/ddqn-fast/trial-73.yaml --validate 3
+  study_run: >-
+    19 trials (10 complete, 9 pruned) in a 10-min run with --jobs 2; trial 0 is ddqn-fast's validated pick,
+    enqueued
+  selection: >-
+    docs/studies/dueling-fast/validation.md: trial 0 solved all 5 validation seeds (500.0 500.0 495.2 500.0
+    500.0, 25.9 s median wall); trial 11 scored 500.0 on all 5 but at a 36.5-s median, over the limit
+  note: >-
+    Stops after three evaluations in a row of 10 greedy episodes at 500; a run that never stops keeps its
+    best-evaluated parameters.

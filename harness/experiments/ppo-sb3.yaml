@@ -11,7 +11,7 @@ description: SB3 PPO with the paper's settings mapped (one optimizer, joint KL s
 method: sb3-ppo
 paper_score: null
 group: comparison
-estimate_s: 45          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 45          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: CartPole-v1
   terminal_reward: 0

@@ -1,10 +1,5 @@
-# Validated pick of the 3-seed Optuna study ppo-vec-3seed in studies/ppo.yaml, whose rollout spans
-# vectorised envs (61 trials; python -m harness.tune ppo --study-name ppo-vec-3seed --storage
-# docs/studies/ppo-vec-3seed/journal.log --trials 60 --jobs 2 --enqueue ppo-tuned --validate 5), copied
-# from its best.yaml: the top 5 trials on 5 validation seeds, all five 500.0 on every seed, chosen by
-# the worst seed, the mean, then the median training wall time (docs/studies/ppo-vec-3seed/validation.md).
-# 4 envs x 100 steps a rollout. It stops after three evaluations in a row of 10 greedy episodes at 500
-# (played side by side: test.batch 10) and otherwise keeps its best-evaluated parameters.
+# The validated pick of the 3-seed Optuna study ppo-vec-3seed (studies/ppo.yaml), whose rollout spans
+# vectorised envs: 4 envs x 100 steps a rollout.
 description: 'ppo tuned: study ppo-vec-3seed, trial 48'
 method: ppo
 paper_score: null
@@ -96,3 +91,14 @@ provenance:
     mean: 500.0
     candidates: 5
     median_training_s: 7.55
+  source: "studies/ppo.yaml, study ppo-vec-3seed, copied from its best.yaml"
+  command: >-
+    python -m harness.tune ppo --study-name ppo-vec-3seed --storage docs/studies/ppo-vec-3seed/journal.log
+    --trials 60 --jobs 2 --enqueue ppo-tuned --validate 5
+  study_run: "61 trials"
+  selection: >-
+    docs/studies/ppo-vec-3seed/validation.md: the top 5 trials on 5 validation seeds, all five 500.0 on every
+    seed, chosen by the worst seed, the mean, then the median training wall time
+  note: >-
+    Stops after three evaluations in a row of 10 greedy episodes at 500 (played side by side); a run that
+    never stops keeps its best-evaluated parameters.

@@ -1,11 +1,9 @@
 # RL Baselines3 Zoo's tuned PPO for CartPole-v1, copied as data.
-# Source: DLR-RM/rl-baselines3-zoo, hyperparams/ppo.yml, key CartPole-v1. Zoo trains on the
-# unshaped reward (+1 per step, no terminal penalty).
 description: rl-zoo3's tuned SB3 PPO (8 envs, 1e5 steps, n_steps 32, lin_0.001)
 method: sb3-ppo
 paper_score: null
 group: zoo
-estimate_s: 40          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 40          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: CartPole-v1
   terminal_reward: null
@@ -23,3 +21,6 @@ budget:
   timesteps: 100000
 test:
   episodes: 100
+provenance:
+  source: "rl-zoo3 (DLR-RM/rl-baselines3-zoo) hyperparams/ppo.yml, key CartPole-v1"
+  note: "Zoo trains on the unshaped reward (+1 per step, no terminal penalty)."

@@ -3,7 +3,7 @@ description: PPO, separate 64-64 tanh actor and critic, two Adams, 80/80 full-ba
 method: ppo
 paper_score: 500.0
 group: paper
-estimate_s: 40          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 40          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: CartPole-v1
   terminal_reward: 0          # 0 on the terminating step; truncation at 500 keeps +1 and bootstraps
@@ -29,3 +29,5 @@ budget:
   timesteps: 40000            # 100 epochs x 400 steps; no stop rule
 test:
   episodes: 100
+provenance:
+  source: "SPEC.md section PPO, after the keras.io PPO example it follows"

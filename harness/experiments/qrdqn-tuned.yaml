@@ -1,9 +1,4 @@
-# Validated pick of the 3-seed Optuna study in studies/qrdqn.yaml (30 trials in a 30-min run; python -m
-# harness.tune qrdqn --study-name qrdqn-3seed --storage docs/studies/qrdqn-3seed/journal.log --trials 100
-# --timeout 1800 --jobs 2 --enqueue qrdqn-zoo --validate 5), copied from its best.yaml: the top 5 trials
-# and the enqueued zoo configuration on 5 validation seeds, chosen by the worst seed
-# (docs/studies/qrdqn-3seed/validation.md). It stops after three evaluations in a row of 10 greedy
-# episodes at 500 and otherwise keeps its best-evaluated parameters.
+# The validated pick of the 3-seed Optuna study qrdqn-3seed (studies/qrdqn.yaml).
 description: 'qrdqn tuned: study qrdqn-3seed, trial 20'
 method: qrdqn
 paper_score: null
@@ -82,3 +77,14 @@ provenance:
     worst: 500.0
     mean: 500.0
     candidates: 6
+  source: "studies/qrdqn.yaml, study qrdqn-3seed, copied from its best.yaml"
+  command: >-
+    python -m harness.tune qrdqn --study-name qrdqn-3seed --storage docs/studies/qrdqn-3seed/journal.log
+    --trials 100 --timeout 1800 --jobs 2 --enqueue qrdqn-zoo --validate 5
+  study_run: "30 trials in a 30-min run"
+  selection: >-
+    docs/studies/qrdqn-3seed/validation.md: the top 5 trials and the enqueued zoo configuration on 5
+    validation seeds, chosen by the worst seed
+  note: >-
+    Stops after three evaluations in a row of 10 greedy episodes at 500; a run that never stops keeps its
+    best-evaluated parameters.

@@ -1,10 +1,9 @@
 # RL Baselines3 Zoo's tuned TRPO for CartPole-v1, copied as data.
-# Source: DLR-RM/rl-baselines3-zoo, hyperparams/trpo.yml, key CartPole-v1 (unshaped reward).
 description: rl-zoo3's tuned sb3-contrib TRPO (2 envs, 1e5 steps, n_steps 512, 20 critic updates)
 method: trpo
 paper_score: null
 group: zoo
-estimate_s: 60          # seconds a run, one torch thread, this 2-core machine
+estimate_s: 60          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: CartPole-v1
   terminal_reward: null
@@ -21,3 +20,6 @@ budget:
   timesteps: 100000
 test:
   episodes: 100
+provenance:
+  source: "rl-zoo3 (DLR-RM/rl-baselines3-zoo) hyperparams/trpo.yml, key CartPole-v1"
+  note: "Zoo trains on the unshaped reward."

@@ -1,0 +1,3 @@
+"""A run folder on disk: its status and the one finished rule (status), and its files read back as
+plain data (data). No torch, no SB3: the report and the runs table read runs through this.
+"""
