@@ -119,7 +119,8 @@ def test_tune_workers_on_ray_share_postgres_and_a_killed_nodes_trial_is_retried(
             )
         except (KeyError, sqlalchemy.exc.IntegrityError):  # not created yet, or its tables are being made
             continue
-        running = [t for t in trials if t.params and "node" in t.user_attrs]
+        # a trial that has reported no evaluation yet: most of its 5,000 steps are still ahead
+        running = [t for t in trials if t.params and "node" in t.user_attrs and not t.intermediate_values]
     time.sleep(1.5)  # a heartbeat is on record
     victim = next(w for w in workers if w.node_id == running[0].user_attrs["node"])
     head.remove_node(victim, allow_graceful=False)

@@ -26,6 +26,7 @@ from tests.quick_run import comparable, finish, reproduce
 RUNS = [f"{exp}/seed-{seed}" for exp in ("dqn-initial", "ppo") for seed in (0, 1)]
 
 
+@pytest.mark.slow
 def test_quick_run_produces_the_table_and_figures(uninterrupted):
     summary = pd.read_csv(uninterrupted / "results" / "summary.csv")
     assert list(summary["experiment"]) == ["dqn-initial", "ppo"]

@@ -72,6 +72,7 @@ def own_class_model(experiment: str, *overrides: str):
     return model
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("experiment", "lean_class"),
     [("dqn-zoo", PaperDQN), ("qrdqn-zoo", LeanQRDQN), ("qrdqn-tuned", LeanQRDQN)],

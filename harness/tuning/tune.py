@@ -29,7 +29,6 @@ from harness.tuning.outputs import FINISHED, preload, write_outputs
 from harness.tuning.pruning import PeerMedianPruner
 from harness.tuning.storage import is_journal, open_storage, redact, settle_running
 from harness.tuning.study import StudyDef, load_study, space_params
-from harness.tuning.validation import validate_top_trials
 
 CAUGHT = (ValueError, RuntimeError, FloatingPointError)  # e.g. NaN logits in a distribution
 
@@ -256,6 +255,8 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
     best = write_outputs(study, study_def, settings.study_dir)
     validated = None
     if settings.validate and not failures:
+        from harness.tuning.validation import validate_top_trials  # scipy and the runners: when used
+
         chosen = validate_top_trials(
             study, study_def, settings.study_dir, settings.validate, settings.jobs, settings.progress
         )
