@@ -31,16 +31,18 @@ JOBS = {
     "qrdqn-zoo": ("qrdqn-zoo", 12000, ()),
     "ppo": ("ppo", 12000, ()),
     "ppo-zoo": ("ppo-zoo", 16000, ()),
+    "dqn-zoo-full": ("dqn-zoo", 50000, ()),  # the row's own budget: denormals build up over a run
+    "qrdqn-zoo-full": ("qrdqn-zoo", 50000, ()),
 }
 # side -> (HARNESS_SPEED_OFF, overrides); a job runs the sides that apply to it
 SIDES: dict[str, tuple[str, tuple[str, ...]]] = {
     "all on": ("", ()),
-    "native off": ("native", ()),
     "flat off": ("flat", ()),
     "flat off, foreach": ("flat", ("policy.optimizer_kwargs.foreach=true",)),
     "flat off, fused": ("flat", ("policy.optimizer_kwargs.fused=true",)),
     "written off": ("written", ()),
     "lean off": ("lean", ()),
+    "flush off": ("", ("algo.flush_denormal=false",)),
     "all off": ("all", ()),
     "all off, foreach": ("all", ("policy.optimizer_kwargs.foreach=true",)),
     "all off, compile": ("all", ("algo.compile=true",)),
@@ -49,11 +51,11 @@ SIDES: dict[str, tuple[str, tuple[str, ...]]] = {
 JOB_SIDES = {
     "dqn": [
         "all on",
-        "native off",
         "flat off",
         "flat off, foreach",
         "written off",
         "lean off",
+        "flush off",
         "all off",
         "all off, compile",
         "sb3",
@@ -64,12 +66,15 @@ JOB_SIDES = {
         "flat off, fused",
         "written off",
         "lean off",
+        "flush off",
         "all off",
         "all off, compile",
     ],
-    "qrdqn-zoo": ["all on", "flat off", "flat off, fused", "written off", "lean off", "all off"],
+    "qrdqn-zoo": ["all on", "flat off", "flat off, fused", "written off", "lean off", "flush off", "all off"],
     "ppo": ["all on", "flat off", "flat off, fused", "written off", "lean off", "all off"],
     "ppo-zoo": ["all on", "flat off", "flat off, fused", "written off", "lean off", "all off"],
+    "dqn-zoo-full": ["all on", "flush off"],
+    "qrdqn-zoo-full": ["all on", "flush off"],
 }
 
 
@@ -111,8 +116,15 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--rounds", type=int, default=3, help="alternating rounds (default 3)")
-    parser.add_argument("--jobs", nargs="+", choices=tuple(JOBS), default=list(JOBS), help="jobs to time")
+    parser.add_argument(
+        "--jobs",
+        nargs="+",
+        choices=tuple(JOBS),
+        default=list(JOBS)[:5],
+        help="jobs to time (default: the first five)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="training seed of every side (default 0)")
+    parser.add_argument("--sides", nargs="+", choices=tuple(SIDES), help="only these sides (with 'all on')")
     parser.add_argument("--measure", nargs=2, metavar=("JOB", "SIDE"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.measure:
@@ -120,7 +132,8 @@ def main() -> None:
         return
     for job in args.jobs:
         experiment, steps, _ = JOBS[job]
-        sides = {side: (lambda s=side, j=job: run_side(j, s, args.seed)) for side in JOB_SIDES[job]}
+        chosen = [s for s in JOB_SIDES[job] if not args.sides or s in args.sides or s == "all on"]
+        sides = {side: (lambda s=side, j=job: run_side(j, s, args.seed)) for side in chosen}
 
         def each(round_: int, side: str, value: float, job: str = job) -> None:
             print(f"  {job} round {round_ + 1} {side}: {value:.3f} s", flush=True)
@@ -131,7 +144,7 @@ def main() -> None:
         what = f"{experiment}, {steps} env steps, seed {args.seed}, one torch thread, {args.rounds} rounds"
         print(f"{job} ({what}):")
         print(f"  {'side':<20} {'s / 1000 steps':>14} {'/ all on':>9}   rounds")
-        for side in JOB_SIDES[job]:
+        for side in chosen:
             rounds = " ".join(f"{value:.3f}" for value in times[side])
             print(f"  {side:<20} {middle[side]:>14.3f} {versus[side]:>9.3f}   {rounds}", flush=True)
 

@@ -63,11 +63,11 @@ VARIANTS = {
     "fast path, precision auto": ["algo.precision=auto"],
     "fast path, RMSprop in eager chunks": ["policy.optimizer_kwargs.fuse_large=false"],
     "fast path, autograd's dense head": [],
+    "fast path, glibc's default heap": [],
+    "fast path, torch's RMSprop (foreach)": ["policy.optimizer_kwargs.foreach=true"],
 }
-# Every variant updates with torch's element-wise kernels (HARNESS_SPEED_OFF=native), as before the native
-# RMSprop pass: at --threads 2 ChunkedRMSprop leaves the large tensors to them anyway, and the
-# small ones are a rounding error of this step. (One run with a native variant, single-threaded
-# over the large tensors, took 1.212x the chunks' time.)
+# what a variant turns off through custom_policies.speed's switch
+SWITCHED_OFF = {"fast path, glibc's default heap": "heap", "fast path, torch's RMSprop (foreach)": "flat"}
 AUTOGRAD = ("plain fp32", "fast path, autograd's dense head")  # autograd for the whole network
 
 
@@ -112,7 +112,7 @@ def _cnn_step_times(variant: str, steps: int, threads: int, out: mp.Queue) -> No
     from harness.envs.make import make_vec_env
     from harness.training.build import build_model
 
-    os.environ["HARNESS_SPEED_OFF"] = "native"  # before custom_policies first runs an update
+    os.environ["HARNESS_SPEED_OFF"] = SWITCHED_OFF.get(variant, "")  # before the model is built
     th.set_num_threads(threads)
     fast = variant != "plain fp32"
     if fast:

@@ -4,6 +4,7 @@ no module outgrows about 300 lines."""
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -123,3 +124,30 @@ def test_no_module_over_the_limit() -> None:
         name: n for name, path in modules().items() if (n := len(path.read_text().splitlines())) > MAX_LINES
     }
     assert not long
+
+
+WORK_ITEM = re.compile(r"\b[Ii]ssue \d+|\bwork item \d+")
+DIARY = re.compile(r"this machine that day|the second run|this session|earlier stop|yesterday", re.IGNORECASE)
+DATED_FOLDER = re.compile(r"docs/[\w/-]*\d{4}-\d{2}-\d{2}")
+
+
+def project_files() -> list[Path]:
+    """The code, tests, benches, YAML, the Makefile and the README (not docs/: history is kept there)."""
+    files = [ROOT / "Makefile", ROOT / "README.md"]
+    for folder in ("harness", "custom_policies", "tests", "bench", "studies"):
+        files += [p for p in (ROOT / folder).rglob("*") if p.suffix in (".py", ".yaml", ".c") and p.is_file()]
+    return [p for p in files if p != Path(__file__).resolve()]
+
+
+def test_no_history_in_the_code() -> None:
+    """Commit messages and docs/history/ hold the history: no work-item numbers, diary phrases or
+    dated docs folders in the code, the tests, the YAML, the Makefile or the README."""
+    found = [
+        f"{path.relative_to(ROOT)}:{number}: {line.strip()[:80]}"
+        for path in project_files()
+        for number, line in enumerate(path.read_text().splitlines(), 1)
+        if WORK_ITEM.search(line)
+        or DIARY.search(line)
+        or (path.suffix != ".md" and DATED_FOLDER.search(line))
+    ]
+    assert not found

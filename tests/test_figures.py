@@ -150,7 +150,7 @@ def test_tuned_table_sets_each_tuned_row_beside_its_faithful_and_zoo_rows(tmp_pa
 
 
 def test_versions_name_the_cpu_from_cpuinfo_or_the_platform(tmp_path):
-    """versions.txt's cpu line: episodes depend on the processor (docs/seeds-2026-12-21/)."""
+    """versions.txt's cpu line: episodes depend on the processor."""
     cpuinfo = tmp_path / "cpuinfo"
     cpuinfo.write_text(
         "processor\t: 0\nvendor_id\t: GenuineIntel\nmodel name\t: Intel(R) Xeon(R) Platinum 8488C\n"

@@ -155,7 +155,7 @@ def test_precision_setting_resolves_per_device():
         resolve_precision("fp16", cpu)
 
 
-@pytest.mark.parametrize("threads", [1, 2])  # one thread: the native pass over the large tensor
+@pytest.mark.parametrize("threads", [1, 2])
 def test_chunked_rmsprop_is_torchs_rmsprop_bit_for_bit(threads):
     before = th.get_num_threads()
     th.set_num_threads(threads)

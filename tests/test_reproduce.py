@@ -18,7 +18,7 @@ import pytest
 from harness.config.experiment import list_experiments, load_experiment
 from harness.core.stats import iqm, mean_ci
 from harness.execution.pool import Event
-from harness.execution.progress import Budget, MatrixProgress
+from harness.execution.progress import MatrixProgress, Workload
 from harness.execution.reproduce import ReproduceSettings, estimate_s, matrix, quick_overrides
 from harness.runfolder.status import read_status
 from tests.quick_run import comparable, finish, reproduce
@@ -196,7 +196,7 @@ def test_progress_counts_finished_runs_whole_and_running_ones_by_their_budget_sh
     progress = MatrixProgress(
         ["first", "second"],
         {"first": first, "second": second},
-        {"first": Budget("episodes", 10), "second": Budget("timesteps", 200)},
+        {"first": Workload("episodes", 10), "second": Workload("timesteps", 200)},
         {"first": 30.0, "second": 100.0},
         enabled=False,
     )
@@ -210,7 +210,7 @@ def test_progress_counts_finished_runs_whole_and_running_ones_by_their_budget_sh
     progress.on_event(Event("failed", "second", "ValueError: boom"))
     assert progress.work_done() == 130.0 and progress.failures == ["second: ValueError: boom"]
     assert progress.finished == 2
-    assert matrix(ReproduceSettings(seeds=1, only=("ppo", "dqn-initial"), quick=True))[1].budget == Budget(
+    assert matrix(ReproduceSettings(seeds=1, only=("ppo", "dqn-initial"), quick=True))[1].budget == Workload(
         "episodes", 25
     )
 

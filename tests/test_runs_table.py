@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 
 from harness.core.errors import HarnessError
-from harness.runs import compare, main, table
+from harness.runfolder.table import compare, table
+from harness.runs import main
 
 HEADER = "episode,timesteps,score,reward,loss,accuracy,q_value,epsilon,wall_s\n"
 

@@ -82,3 +82,14 @@ def test_every_technique_off_learns_the_same_episodes(tmp_path, experiment, over
         train(tmp_path, experiment, "", *overrides), train(tmp_path, experiment, "all", *overrides)
     )
     assert not [line for line in lines if line.startswith("DIFF")], lines
+
+
+@pytest.mark.slow
+def test_flat_off_runs_torchs_rmsprop_without_chunked_rmsprops_own_option(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """cnn-dqn's ``fuse_large`` is ChunkedRMSprop's; with ``flat`` off torch's RMSprop runs without it."""
+    monkeypatch.setenv(speed.SWITCH, "flat")
+    optimizer = build("cnn-dqn").policy.optimizer
+    assert type(optimizer) is th.optim.RMSprop
+    assert optimizer.defaults["alpha"] == 0.95 and "fuse_large" not in optimizer.defaults

@@ -1,4 +1,8 @@
-"""SB3's replay buffer, sampling one env's transitions with fewer copies and calls."""
+"""SB3's replay buffer, sampling one env's transitions with fewer copies and calls.
+
+Part of the lean forwards (gain 1.21-1.57; the table in :mod:`custom_policies.speed`); off:
+``HARNESS_SPEED_OFF=lean``.
+"""
 
 from __future__ import annotations
 

@@ -14,6 +14,9 @@ backward of the head over s and s' in one batch multiplies the s' rows' zero gra
 the work of the two largest products), and accumulates the 536 MB weight gradient into a zeroed
 buffer (two more passes over it); here the products take the rows of s only and the gradient is
 written in place, once.
+
+Gain over autograd: 1.27 on ddqn-initial's training, 1.17 on dqn-zoo's, 2.65 on the paper CNN's
+head (the table in :mod:`custom_policies.speed`); off: ``HARNESS_SPEED_OFF=written``.
 """
 
 from __future__ import annotations

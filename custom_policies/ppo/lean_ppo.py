@@ -8,6 +8,9 @@ same update with the calls autograd itself makes: each network's forward pass wi
 gradients by autograd's own backward formulas, and the networks' backward written out
 (:func:`~custom_policies.speed.dense.dense_backward`). The weights after training are SB3's bit for bit
 (tested against SB3's own ``PPO``); anything this does not cover takes SB3's own ``train``.
+
+Gain over SB3's PPO.train: 1.26 on ppo-zoo's training (the table in :mod:`custom_policies.speed`);
+off: ``HARNESS_SPEED_OFF=written``.
 """
 
 from __future__ import annotations

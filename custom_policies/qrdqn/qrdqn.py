@@ -11,6 +11,9 @@ backward written out
 (:func:`~custom_policies.speed.dense.dense_backward`, autograd's kernels in autograd's order). The weights
 after training are sb3-contrib's bit for bit (tested); a network this does not cover (another
 extractor or activation, a subclass) takes sb3-contrib's own ``train``.
+
+Gain of the written-out step over sb3-contrib's autograd one: 1.29 on qrdqn-zoo's training (the
+table in :mod:`custom_policies.speed`); off: ``HARNESS_SPEED_OFF=written``.
 """
 
 from __future__ import annotations

@@ -1,5 +1,8 @@
 """FlatAdam, what torch's Adam runs as in every algorithm the harness builds: each parameter group
 updated as one flat buffer per kind, torch's arithmetic bit for bit (``flat_counterpart``).
+
+Gain over torch's fused Adam: 1.11-1.51 on the DQN and PPO rows' training (the table in
+:mod:`custom_policies.speed`); off: ``HARNESS_SPEED_OFF=flat``.
 """
 
 from __future__ import annotations

@@ -17,6 +17,9 @@ As a function of the weights this *is* the dense trunk on that frame (every clea
 is exactly the background expression), so values and autograd's gradients equal the dense
 ``nn.Sequential``'s up to fp32 rounding (summation order): tests/test_background.py. The trunk's
 weights are PaperCNN's own modules; only the arithmetic is rearranged, as ``channels_last`` is.
+
+Gain over the dense trunk: 3.64 on the paper CNN's gradient step (the table in
+:mod:`custom_policies.speed`); off: ``policy.extractor_kwargs.background: null``.
 """
 
 from __future__ import annotations

@@ -6,6 +6,9 @@ kernels autograd's own backward formulas call (the addmm backward's two products
 ``threshold_backward`` for ReLU or ``tanh_backward`` for tanh, both on the activation's output), in
 the same order and with the same operand layouts, so the gradients are autograd's bit for bit
 (tested for the DQN family's ReLU networks and the PPO critic's tanh one).
+
+Part of the written-out gradients (gain 1.12-1.29 over autograd on the rows' training, 2.65 on the
+paper CNN's head; the table in :mod:`custom_policies.speed`); off: ``HARNESS_SPEED_OFF=written``.
 """
 
 from __future__ import annotations

@@ -4,6 +4,9 @@ A network like the paper's has eight parameter tensors; torch's optimizers updat
 (Adam: some ten kernel calls per tensor) or through list kernels. Where a group's parameters,
 gradients and state tensors can live as consecutive slices of one buffer per kind, each step of
 the update is a single call over the whole group, with the same per-element arithmetic.
+
+Part of the flat optimizers (gain 1.11-1.51 over torch's fastest; the table in
+:mod:`custom_policies.speed`); off: ``HARNESS_SPEED_OFF=flat``.
 """
 
 from __future__ import annotations

@@ -7,6 +7,9 @@ same either way (README "Speed"). The harness's lean classes derive from them: P
 method sb3-dqn runs with SB3's settings) from :class:`FlushingDQN`, LeanQRDQN (method qrdqn) from
 :class:`FlushingQRDQN`; the tests train these two as the reference for those. The actor-critic
 methods keep torch's default: their tanh networks gained nothing measurable.
+
+Gain 1.00-1.01 on the whole dqn-zoo and qrdqn-zoo runs on an AVX2 AMD CPU (the table in
+:mod:`custom_policies.speed`); off: ``algo.flush_denormal: false``.
 """
 
 from __future__ import annotations

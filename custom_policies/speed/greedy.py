@@ -26,6 +26,9 @@ row's two best actions are within rounding of each other. :func:`greedy_scores` 
 greedy action is the argmax of, and :func:`sure_argmax` the rows where the batch's argmax is that of
 the row alone beyond doubt; a caller plays the other rows one at a time, and so batches greedy
 episodes without changing one action.
+
+Part of the lean forwards (gain 1.21-1.57; the table in :mod:`custom_policies.speed`); off:
+``HARNESS_SPEED_OFF=lean``, and ``test.batch: 1`` for one episode at a time.
 """
 
 from __future__ import annotations

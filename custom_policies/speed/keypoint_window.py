@@ -22,6 +22,9 @@ As a function of the weights this *is* the dense trunk and soft-argmax on any in
 pixels everywhere gets a window as big as the map), so features and autograd's gradients equal
 :meth:`~custom_policies.extractors.KeypointCNN.textbook_forward`'s to fp32 rounding:
 tests/test_pixel_agent.py. bench_keypoints times it.
+
+Gain over the dense forward: 2.89 on pixel-ppo's update (the table in :mod:`custom_policies.speed`);
+off: ``policy.extractor_kwargs.window: false``.
 """
 
 from __future__ import annotations

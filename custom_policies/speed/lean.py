@@ -11,6 +11,10 @@ weights whose gradient stays zero (dead ReLU units) decay into that range, and f
 square root and product over them costs about forty times a normal one. TensorFlow, which the paper's
 Keras ran on, and XLA (JAX, SBX) flush denormals to zero in every kernel; :func:`flushed_denormals`
 does the same for a training run.
+
+Gain of the lean forwards over SB3's module calls: 1.21-1.57 on the rows' training (the table in
+:mod:`custom_policies.speed`); off: ``HARNESS_SPEED_OFF=lean`` (denormal flushing:
+``algo.flush_denormal: false``).
 """
 
 from __future__ import annotations

@@ -1,4 +1,8 @@
-"""glibc heap settings for big networks: keep freed blocks instead of page-faulting fresh mmaps."""
+"""glibc heap settings for big networks: keep freed blocks instead of page-faulting fresh mmaps.
+
+Gain over glibc's default: 1.35 on the paper CNN's gradient step (the table in
+:mod:`custom_policies.speed`); off: ``HARNESS_SPEED_OFF=heap``.
+"""
 
 from __future__ import annotations
 

@@ -32,6 +32,14 @@ def flat_counterpart(optimizer_class: type[th.optim.Optimizer]) -> type[th.optim
     return FlatAdam if optimizer_class is th.optim.Adam else optimizer_class
 
 
+def optimizer_options(optimizer_class: type[th.optim.Optimizer], options: dict[str, Any]) -> dict[str, Any]:
+    """``options`` for ``optimizer_class``: ChunkedRMSprop's own ``fuse_large`` left out where torch's
+    RMSprop runs in its place (``flat`` off), the rest as given."""
+    if optimizer_class is th.optim.RMSprop and "fuse_large" in options:
+        return {key: value for key, value in options.items() if key != "fuse_large"}
+    return options
+
+
 def compilable_step(optimizer: th.optim.Optimizer) -> Callable[[], Any]:
     """The update to hand to torch.compile: torch's own ``step`` (ChunkedRMSprop's chunks undone).
 

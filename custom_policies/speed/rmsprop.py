@@ -1,26 +1,54 @@
 """ChunkedRMSprop, the ``rmsprop`` of the YAML: torch's RMSprop arithmetic, bit for bit, in fewer passes.
 
-ChunkedRMSprop: for the paper's 134M-parameter CNN, torch's RMSprop allocates temporaries the size of
-the dense layer at every step; updating in cache-sized chunks, in place, removes them, and the
-small tensors of a dense network are updated as one flat buffer. Where the native kernel runs
-(:mod:`custom_policies.speed.native`: a C loop, built once per machine, checked against torch's kernels),
-each update of a contiguous buffer is one pass over memory instead of six, bit for bit. With
-``fuse_large``, each large tensor's update is instead one torch.compile'd loop (a single pass over
-parameter, gradient and square average, at memory speed): equal to torch's within fp32 rounding
-(fused multiply-adds), not bit for bit.
+ChunkedRMSprop: for the paper's 134M-parameter CNN, torch's RMSprop allocates temporaries the size
+of the dense layer at every step; updating in cache-sized chunks, in place, removes them, and the
+small tensors of a dense network are updated as one flat buffer. With ``fuse_large``, each large
+tensor's update is instead one torch.compile'd loop (a single pass over parameter, gradient and
+square average, at memory speed): equal to torch's within fp32 rounding (fused multiply-adds), not
+bit for bit.
+
+Gain over torch's RMSprop with ``foreach=True``: 1.26 on ddqn-initial's training, 2.50 on the paper
+CNN's step (the table in :mod:`custom_policies.speed`); off: ``HARNESS_SPEED_OFF=flat``.
 """
 
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 from typing import Any
 
 import torch as th
 
-from custom_policies.speed import native
 from custom_policies.speed.compiled import CompiledStep, compile_available
 from custom_policies.speed.flat import FlatStep, FlatViews, zero_safe_root
-from custom_policies.speed.native import RMSpropHyper, torch_rmsprop
+
+
+@dataclass(frozen=True)
+class RMSpropHyper:
+    """One RMSprop update's settings: the decay ``alpha``, ``eps``, ``lr``, and ``floor``: the square
+    root is taken of max(v, floor) (None: of v; :func:`zero_safe_root` says where that is exact)."""
+
+    alpha: float
+    eps: float
+    lr: float
+    floor: float | None = None
+
+
+def torch_rmsprop(
+    param: th.Tensor,
+    grad: th.Tensor,
+    square_avg: th.Tensor,
+    hyper: RMSpropHyper,
+    out: th.Tensor | None = None,
+) -> None:
+    """torch's RMSprop arithmetic (no momentum, not centered) with torch's kernels, in place; the
+    denominator is written to ``out`` where given."""
+    square_avg.mul_(hyper.alpha).addcmul_(grad, grad, value=1 - hyper.alpha)
+    if hyper.floor is not None:
+        denominator = th.clamp_min(square_avg, hyper.floor, out=out).sqrt_()
+    else:
+        denominator = th.sqrt(square_avg, out=out)
+    param.addcdiv_(grad, denominator.add_(hyper.eps), value=-hyper.lr)
 
 
 def hyper_of(group: dict[str, Any], dtype: th.dtype = th.float32) -> RMSpropHyper:
@@ -58,9 +86,6 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
     def _setup(self, fuse_large: bool) -> None:
         self._views = FlatViews(("square_avg", "step"))  # the tensors up to chunk size, per group
         self._denominators: dict[int, th.Tensor] = {}
-        # (params, flat buffers) of a one-group optimizer whose last update was one native pass over
-        # the group's flat buffer: the next one goes straight there (:meth:`_planned_update`).
-        self._plan: tuple[list[th.Tensor], dict[str, th.Tensor]] | None = None
         self._fused = CompiledStep(
             functools.partial(self._update, out=None),  # whole tensors: one compiled loop, no temporaries
             "RMSprop update of the large tensors",
@@ -87,8 +112,6 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
         if not self._plain():
             self._torch_step()
             return
-        if self._planned_update():
-            return
         for index, group in enumerate(self.param_groups):
             hyper = hyper_of(group)  # lr, alpha, eps and the zero-safe floor of float32 moments
             # parameters, gradients, square averages, step counts of the tensors up to chunk size
@@ -111,11 +134,7 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
                     self._update(param, grad, square_avg, hyper_of(group, square_avg.dtype), out=None)
                 elif self._fused.enabled and compile_available():
                     self._fused(param, grad, square_avg, hyper_of(group, square_avg.dtype))
-                elif th.get_num_threads() > 1 or not native.rmsprop_update(
-                    param, grad, square_avg, hyper_of(group, square_avg.dtype)
-                ):
-                    # The native pass runs on one core; torch's chunks split over the threads and were
-                    # faster at two (bench/bench_pixels.py's native variant).
+                else:
                     out = param.new_empty(self.chunk_elements)  # reused by every chunk
                     for p, g, s in zip(
                         *(t.view(-1).split(self.chunk_elements) for t in (param, grad, square_avg)),
@@ -129,14 +148,6 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
                 if flat is not None:  # one pass of each kernel over all of them
                     flat["step"].add_(1)
                     flat_hyper = hyper_of(group, flat["square_avg"].dtype)
-                    if native.rmsprop_update(flat["param"], flat["grad"], flat["square_avg"], flat_hyper):
-                        if (
-                            len(self.param_groups) == 1
-                            and not steps
-                            and len(small[0]) == len(group["params"])
-                        ):
-                            self._plan = (group["params"], flat)
-                        continue
                     out = self._denominators.get(index)
                     if out is None or out.shape != flat["param"].shape:
                         out = self._denominators[index] = th.empty_like(flat["param"])
@@ -144,28 +155,6 @@ class ChunkedRMSprop(FlatStep, th.optim.RMSprop):  # type: ignore[misc]  # step:
                 else:
                     th._foreach_add_(small[3], 1)
                     self._update_small(*small[:3], hyper=hyper)
-
-    def _planned_update(self) -> bool:
-        """The update as one native pass over the flat buffer the last one used, where nothing it
-        covers has changed (the group, every gradient, the state, every tensor's address); False
-        otherwise, and :meth:`update` then goes the long way. Saves the per-tensor bookkeeping:
-        about a tenth of the paper network's update."""
-        if self._plan is None:
-            return False
-        params, flat = self._plan
-        groups, state = self.param_groups, self.state
-        if len(groups) != 1 or groups[0]["params"] is not params:
-            return False
-        if any(p.grad is None or p not in state for p in params):
-            return False
-        if self._views.of(0, params, state) is not flat:  # a tensor was replaced
-            return False
-        # The buffers passed the native kernel's checks when the plan was made, and are the same.
-        hyper = hyper_of(groups[0], flat["square_avg"].dtype)
-        if not native.rmsprop_update(flat["param"], flat["grad"], flat["square_avg"], hyper, check=False):
-            return False
-        flat["step"].add_(1)
-        return True
 
     @staticmethod
     def _update_small(

@@ -18,14 +18,15 @@ from harness.runfolder.data import last_episode
 
 
 @dataclass(frozen=True)
-class Budget:
-    """What a run's training counts to: ``episodes`` or ``timesteps``, and how many."""
+class Workload:
+    """What a run's training counts to, the progress bar's unit of work: ``episodes`` or
+    ``timesteps``, and how many."""
 
     unit: str
     size: int
 
 
-def budget_done(run_dir: Path, budget: Budget) -> float:
+def budget_done(run_dir: Path, budget: Workload) -> float:
     """The share of ``budget`` a run has trained so far, in [0, 1) (the test comes after)."""
     last = last_episode(run_dir)
     if last is None or budget.size <= 0:
@@ -47,7 +48,7 @@ class MatrixProgress:
         self,
         keys: Sequence[str],
         run_dirs: Mapping[str, Path],
-        budgets: Mapping[str, Budget],
+        budgets: Mapping[str, Workload],
         estimates: Mapping[str, float],
         enabled: bool = True,
     ) -> None:

@@ -16,7 +16,7 @@ from harness.config.experiment import Experiment, list_experiments, load_experim
 from harness.core.errors import HarnessError
 from harness.execution.cluster import connect, run_jobs_on_ray
 from harness.execution.pool import Task, run_tasks
-from harness.execution.progress import Budget, MatrixProgress
+from harness.execution.progress import MatrixProgress, Workload
 from harness.runfolder.data import training_seconds
 from harness.runfolder.status import is_finished, read_status
 from harness.training.build import check_device
@@ -39,7 +39,7 @@ class Job:
     video: bool = False
     device: str = "cpu"
     estimate_s: float = FALLBACK_ESTIMATE_S
-    budget: Budget = field(default_factory=lambda: Budget("episodes", 0))
+    budget: Workload = field(default_factory=lambda: Workload("episodes", 0))
     # Also test a fast-renderer pixel run on pygame's frames (the matrix's runs; not validation's)
     other_renderer: bool = False
 
@@ -127,9 +127,9 @@ def matrix(settings: ReproduceSettings) -> list[Job]:
         estimate = QUICK_ESTIMATE_S if settings.quick else config.estimate_s or FALLBACK_ESTIMATE_S
         budget = load_experiment(name, overrides).budget if overrides else config.budget
         counted = (
-            Budget("episodes", budget.episodes)
+            Workload("episodes", budget.episodes)
             if budget.episodes
-            else Budget("timesteps", budget.timesteps or 0)
+            else Workload("timesteps", budget.timesteps or 0)
         )
         for seed in range(settings.pixel_seeds if config.pixels else settings.seeds):
             run_dir = settings.runs / name / f"seed-{seed}"

@@ -13,7 +13,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import VecEnv
 
-from custom_policies.speed.optimizers import flat_counterpart
+from custom_policies.speed.optimizers import flat_counterpart, optimizer_options
 from harness.config.experiment import Experiment
 from harness.config.methods import ACTIVATIONS, EXTRACTORS, OPTIMIZERS, POLICY_KEYWORDS, get_method
 from harness.config.schema import SCHEDULE
@@ -77,6 +77,8 @@ def policy_kwargs(config: Experiment) -> dict[str, Any]:
             value = {k: tuple(v) if isinstance(v, list) else v for k, v in value.items()}
         kwargs[POLICY_KEYWORDS[key]] = value
     kwargs.setdefault("normalize_images", not config.pixels)  # older run folders' configs lack it
+    if "optimizer_class" in kwargs and "optimizer_kwargs" in kwargs:
+        kwargs["optimizer_kwargs"] = optimizer_options(kwargs["optimizer_class"], kwargs["optimizer_kwargs"])
     return kwargs
 
 

@@ -35,7 +35,7 @@ report counts it; ``seed_walls`` in trials.csv) exceeds it is infeasible (Optuna
 ``Trial.set_constraint``). TPE then samples away from such configurations, ``best_trial`` skips
 them, and the validation stage validates feasible trials first and chooses among candidates that
 pass the bar (every validation seed solved, the wall within the limit) when any does.
-The limit is this machine's: half the zoo row's median wall in a reproduce run.
+The limit belongs to a CPU: half the zoo row's median wall in a reproduce run on it.
 
 ``trial.test`` (optional) is merged into the experiment's ``test`` section, e.g. ``{batch: 10}``:
 the periodic evaluations then play their episodes side by side (harness.envs.episodes), a speed

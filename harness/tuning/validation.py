@@ -23,7 +23,7 @@ from optuna.trial import FrozenTrial, TrialState
 from harness.core.stats import SOLVED
 from harness.core.yamlio import dump_yaml
 from harness.envs.episodes import VALIDATION_SEED_BASE
-from harness.execution.progress import Budget
+from harness.execution.progress import Workload
 from harness.execution.reproduce import Job, run_jobs
 from harness.runfolder.data import read_test, training_seconds
 from harness.runfolder.status import is_finished, write_atomic
@@ -102,7 +102,7 @@ def validate_top_trials(
 
     folder = study_dir / "validation"
     trials = top_trials(study, count)
-    counted = Budget("timesteps", int(study_def.budget["timesteps"]))  # the progress bar's unit of work
+    counted = Workload("timesteps", int(study_def.budget["timesteps"]))  # the progress bar's unit of work
     jobs_todo: list[Job] = []
     for trial in trials:
         experiment = folder / f"trial-{trial.number}.yaml"
