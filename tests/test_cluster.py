@@ -3,6 +3,9 @@ killed mid-run, the journal refused on several nodes. Each test starts its own c
 
 from __future__ import annotations
 
+import contextlib
+import os
+import signal
 import sys
 import threading
 import time
@@ -124,6 +127,10 @@ def test_tune_workers_on_ray_share_postgres_and_a_killed_nodes_trial_is_retried(
     time.sleep(1.5)  # a heartbeat is on record
     victim = next(w for w in workers if w.node_id == running[0].user_attrs["node"])
     head.remove_node(victim, allow_graceful=False)
+    # A dead node takes its processes with it; a worker process outlives its raylet here for a while
+    # (until it notices), long enough to finish a short trial, so it goes too.
+    with contextlib.suppress(ProcessLookupError):
+        os.kill(int(running[0].user_attrs["worker"].rsplit(":", 1)[1]), signal.SIGKILL)
     driver.join(timeout=600)
     assert outcomes and outcomes[0].finished >= 4
     study = optuna.load_study(study_name="on-ray", storage=postgres_url)
