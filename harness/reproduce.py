@@ -1,6 +1,6 @@
 """``python -m harness.reproduce`` (``make reproduce``): every experiment x seeds, resumable, then the report.
 
-The matrix is every experiment whose YAML says ``group: paper``, ``comparison`` or ``tuned``. Runs
+The matrix is every experiment whose YAML says ``group: paper``, ``comparison``, ``zoo`` or ``tuned``. Runs
 go through ``--jobs`` worker processes (default: the number of cores), each with cores/jobs torch
 threads, longest first. Each run is trained, then tested on 100 held-out seeds (a video for seed
 0). Finished runs are skipped on a re-run; Ctrl-C marks the interrupted runs failed, and a killed

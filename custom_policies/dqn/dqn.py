@@ -59,7 +59,7 @@ class PaperDQN(ReportsStepMetrics, FlushingDQN):
         2-core CPUs a process pays about 4 s to compile with the cache warm (over 20 s cold) and
         saves about 0.4 ms a gradient step on the paper's network, so it pays only beyond some
         10,000 gradient steps, and compiled kernels change the floating-point order (the eager
-        path gives SB3-identical arithmetic). README "Speed" has the measurements.
+        path gives SB3-identical arithmetic). docs/speed.md has the measurements.
     :param flush_denormal: (:class:`~custom_policies.speed.lean.FlushesDenormals`'s, default true) train
         with denormal floats flushed to zero, as the paper's TensorFlow does. RMSprop's
         square averages of never-updated weights decay into denormals, which make its step several

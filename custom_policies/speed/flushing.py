@@ -3,7 +3,7 @@
 Each is its algorithm's own code, whose ``learn`` runs with denormal floats flushed to zero
 (``algo.flush_denormal``, default true; false is torch's default arithmetic). The zoo DQNs' Adam
 spent a fifth of their training on denormal moments of dead ReLU units, and their episodes are the
-same either way (README "Speed"). The harness's lean classes derive from them: PaperDQN (which
+same either way (docs/speed.md). The harness's lean classes derive from them: PaperDQN (which
 method sb3-dqn runs with SB3's settings) from :class:`FlushingDQN`, LeanQRDQN (method qrdqn) from
 :class:`FlushingQRDQN`; the tests train these two as the reference for those. The actor-critic
 methods keep torch's default: their tanh networks gained nothing measurable.

@@ -185,7 +185,7 @@ def flushed_denormals(enabled: bool = True) -> Iterator[None]:
     govern numpy and Python float arithmetic (the env's physics), whose float64 values never come
     near its denormals (below 2.2e-308). A denormal float32 is below 1.2e-38, so flushing it
     changes a result only where that result is itself about that small (the paper runs give
-    identical episodes with and without: README "Speed").
+    identical episodes with and without: docs/speed.md).
 
     :param enabled: False leaves the arithmetic untouched (``algo.flush_denormal: false``).
     """

@@ -33,7 +33,7 @@ SECTIONS = (
 )
 REQUIRED = ("description", "method", "env", "algo", "budget")
 OBSERVATIONS = ("state", "pixels")
-RENDERERS = ("pygame", "fast")  # env.renderer: who draws a pixel observation (README, Pixel observations)
+RENDERERS = ("pygame", "fast")  # env.renderer: who draws a pixel observation (docs/pixels.md)
 # paper: the paper's experiments; comparison: SB3 rows and pixel agents; zoo: rl-zoo3's tuned
 # settings; tuned: from a study; custom: the user's own (not in make reproduce).
 GROUPS = ("paper", "comparison", "zoo", "tuned", "extra", "custom")  # extra, custom: not in the matrix
