@@ -86,6 +86,7 @@ def run_study(
                 "--pruner",
                 pruner,
                 "--no-progress",
+                "--no-validate",  # trials only: the validation stage is timed by no side
             ],
             cwd=tmp,
             env=_env(),

@@ -38,10 +38,17 @@ def parser() -> ArgumentParser:
         type=int,
         nargs="?",
         const=5,
-        default=0,
+        default=5,
         metavar="N",
-        help="after the study, retrain the top N complete trials (5 if N is left out) on 5 fresh seeds, "
-        "test each, and write best.yaml from the one with the best worst seed",
+        help="after the study, retrain the top N complete trials on 5 fresh seeds, test each, and write "
+        "best.yaml from the one with the best worst seed (on by default, N 5)",
+    )
+    parser.add_argument(
+        "--no-validate",
+        dest="validate",
+        action="store_const",
+        const=0,
+        help="skip the validation stage: best.yaml from the best trial value",
     )
     parser.add_argument(
         "--enqueue",
@@ -51,7 +58,11 @@ def parser() -> ArgumentParser:
         help="try this experiment's params first: a tuned row's or a best.yaml's provenance.params, else "
         "the row's own values, e.g. the zoo row (repeatable; skipped when the study already holds them)",
     )
-    parser.add_argument("--sampler-seed", type=int, default=0, help="TPE seed (worker i uses seed + i)")
+    parser.add_argument(
+        "--sampler-seed",
+        type=int,
+        help="TPE seed, worker i using seed + i (default: drawn from the study name)",
+    )
     parser.add_argument(
         "--heartbeat", type=int, default=10, help="RDB heartbeat interval, seconds (default 10)"
     )
@@ -94,16 +105,21 @@ def main(argv: list[str] | None = None) -> int:
         print(f"trial cost, median: {costs}")
     if outcome.validated:
         chosen = outcome.validated
-        scores = " ".join(f"{score:.1f}" for score in chosen["scores"])
+        print(f"validated: trial {chosen['trial']}, on each validation seed (100 test episodes):")
+        print(f"  {'seed':>7}  {'test mean':>9}  {'training wall s':>15}")
+        walls = chosen["walls"] or [float("nan")] * len(chosen["scores"])
+        for seed, score, wall in zip(chosen["seeds"], chosen["scores"], walls, strict=False):
+            print(f"  {seed:>7}  {score:>9.1f}  {wall:>15.1f}")
         print(
-            f"validated: trial {chosen['trial']} test means {scores} (worst {chosen['worst']:.1f}) -> "
-            f"{settings.study_dir / 'best.yaml'}; table in {settings.study_dir / 'validation.md'}"
+            f"worst {chosen['worst']:.1f}, {chosen['solved']}/{len(chosen['scores'])} solved -> "
+            f"{settings.study_dir / 'best.yaml'}; all candidates in {settings.study_dir / 'validation.md'}"
         )
     elif outcome.best:
         best = outcome.best
         print(f"best: trial {best['trial']} value {best['value']:.2f} -> {settings.study_dir / 'best.yaml'}")
     for failure in outcome.failures:
         print(f"worker failed: {failure}", file=sys.stderr)
+    print(f"wall {outcome.wall_s:.0f} s", flush=True)
     return 1 if outcome.failures else 0
 
 

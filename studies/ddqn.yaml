@@ -1,25 +1,27 @@
-# Double DQN. The space starts from what the paper tried (tau in {0.9, 0.99, 1.0}; RMSprop, Adam,
-# Adam with AMSGrad) and widens to the usual DQN knobs. Trials keep the stop-at-500 rule.
+# Double DQN, the recipe behind ddqn-tuned (once studies/ddqn-fast.yaml; the older recipes are in
+# docs/history/studies/): each seed scored by its final policy over 50 selection episodes, the worst of
+# 3 seeds, and a trial whose seeds' median training wall exceeds trial.wall_limit infeasible, so TPE
+# samples away from it and the validation chooses within it. The space: what the paper tried (tau,
+# RMSprop, Adam, AMSGrad) widened to the usual DQN knobs.
 method: ddqn
 base: ddqn-v2
 zoo: dqn-zoo  # the zoo row the tuned row is compared with
+enqueue: [ddqn-tuned]  # tried first: the validated configuration this recipe found
 trial:
-  # Trials stop once three evaluations in a row of 10 greedy episodes average 500 (a validated stop,
-  # unlike the paper's first-500-training-episode rule; bench/bench_stop_rule.py: a single such
-  # evaluation stopped 1 of 5 dqn-zoo seeds on a policy that then tested 464.1, three in a row none).
-  # A run that never stops keeps its best-evaluated parameters (keep_best), as SB3's EvalCallback
-  # keeps best_model.
+  # Three evaluations in a row of 10 greedy episodes at 500 stop a trial; a run that never stops keeps
+  # its best-evaluated parameters.
   budget:
-    timesteps: 20000
+    timesteps: 25000
     stop_score: null
     eval_stop: {every: 1000, episodes: 10, score: 500, consecutive: 3, keep_best: true}
-  eval_every: 2000            # 10 evaluations per trial: the median pruner has steps to act on
+  eval_every: 2500            # 10 evaluations per trial: the median pruner has steps to act on
   eval_episodes: 5
   test: {batch: 10}           # the evaluations' episodes side by side, one predict a step
-  # 3 training seeds a trial (100000-100002), scored by the worst: one lucky seed no longer carries a
-  # configuration (1-seed studies picked rows that solved 1-2 of 5 new seeds).
   seeds: 3
   aggregate: worst
+  objective: final            # a seed's value: its final policy's mean over final_episodes episodes
+  final_episodes: 50
+  wall_limit: 35              # seconds on a 2-core CPU: under half of dqn-zoo's 76 s median training wall
 pruner: {n_startup_trials: 5, n_warmup_steps: 2}
 space:
   algo.tau: {type: categorical, choices: [0.9, 0.99, 1.0]}
@@ -29,12 +31,17 @@ space:
       rmsprop: {policy.optimizer: rmsprop, policy.optimizer_kwargs: {alpha: 0.95, eps: 0.01}}
       adam: {policy.optimizer: adam, policy.optimizer_kwargs: {eps: 1.0e-7}}
       adam_amsgrad: {policy.optimizer: adam, policy.optimizer_kwargs: {eps: 1.0e-7, amsgrad: true}}
-  algo.learning_rate: {type: float, low: 1.0e-4, high: 3.0e-3, log: true}
-  algo.gamma: {type: float, low: 0.9, high: 0.995}
+  algo.learning_rate: {type: float, low: 1.0e-4, high: 5.0e-3, log: true}
+  algo.gamma: {type: float, low: 0.95, high: 0.999}
   algo.batch_size: {type: categorical, choices: [32, 64, 128]}
-  algo.buffer_size: {type: categorical, choices: [2000, 10000, 50000]}
+  algo.buffer_size: {type: categorical, choices: [10000, 50000, 100000]}
   algo.learning_starts: {type: int, low: 200, high: 2000, log: true}
-  algo.exploration_decay: {type: float, low: 0.99, high: 0.9995}
+  exploration:
+    type: categorical
+    choices:
+      "paper-0.999": {algo.exploration_decay: 0.999, algo.exploration_final_eps: 0.01}
+      "linear-0.1": {algo.exploration_decay: null, algo.exploration_fraction: 0.1, algo.exploration_final_eps: 0.02}
+      "linear-0.16": {algo.exploration_decay: null, algo.exploration_fraction: 0.16, algo.exploration_final_eps: 0.04}
   policy.net_arch:
     type: categorical
     choices: {"64-64": [64, 64], "256-256": [256, 256], "512-256-64": [512, 256, 64]}
@@ -42,8 +49,16 @@ space:
     type: categorical
     choices:
       "1x1": {algo.train_freq: 1, algo.gradient_steps: 1}
+      "4x2": {algo.train_freq: 4, algo.gradient_steps: 2}
       "4x4": {algo.train_freq: 4, algo.gradient_steps: 4}
-      "16x8": {algo.train_freq: 16, algo.gradient_steps: 8}
+      "64x32": {algo.train_freq: 64, algo.gradient_steps: 32}
+      "64x64": {algo.train_freq: 64, algo.gradient_steps: 64}
+      "256x128": {algo.train_freq: 256, algo.gradient_steps: 128}
   algo.target_update_interval:
     type: categorical
-    choices: {episode: episode, "250": 250, "1000": 1000}
+    choices: {episode: episode, "1": 1, "10": 10, "100": 100, "1000": 1000}
+  objective:
+    type: categorical
+    choices:
+      paper: {algo.loss: keras_mse, algo.max_grad_norm: null, env.terminal_reward: -100}
+      sb3: {algo.loss: huber, algo.max_grad_norm: 10, env.terminal_reward: null}

@@ -5,6 +5,7 @@
 method: ppo
 base: ppo
 zoo: ppo-zoo  # the zoo row the tuned row is compared with
+enqueue: [ppo-tuned]  # tried first: the validated configuration this recipe found
 trial:
   # Three evaluations in a row of 10 greedy episodes at 500 stop a trial; a run that never stops keeps
   # its best-evaluated parameters.

@@ -2,6 +2,7 @@
 method: qrdqn
 base: qrdqn-zoo
 zoo: qrdqn-zoo  # the zoo row the tuned row is compared with
+enqueue: [qrdqn-tuned]  # tried first: the validated configuration this recipe found
 trial:
   # Half the zoo row's 50,000 steps, stopped by the validated rule (three evaluations in a row of 10
   # greedy episodes at 500); a run that never stops keeps its best-evaluated parameters.

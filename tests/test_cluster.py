@@ -106,7 +106,7 @@ def test_tune_workers_on_ray_share_postgres_and_a_killed_nodes_trial_is_retried(
     monkeypatch.chdir(tmp_path)
     settings = TuneSettings(
         LONG, trials=4, jobs=2, storage=postgres_url, study_name="on-ray", heartbeat=1, grace=2,
-        progress=False, ray=head.address,
+        progress=False, ray=head.address, validate=0,
     )  # fmt: skip
     outcomes: list = []
     driver = threading.Thread(target=lambda: outcomes.append(run_study(settings)))
@@ -150,7 +150,7 @@ def test_a_journal_file_is_refused_on_a_multi_node_cluster(cluster, tmp_path, mo
     head, _ = cluster
     monkeypatch.chdir(tmp_path)
     with pytest.raises(HarnessError, match="journal file is only safe on one machine .* 3 nodes"):
-        run_study(TuneSettings(TINY, trials=1, jobs=2, ray=head.address, progress=False))
+        run_study(TuneSettings(TINY, trials=1, jobs=2, ray=head.address, progress=False, validate=0))
     assert not (tmp_path / "runs").exists()
 
 

@@ -27,7 +27,7 @@ from harness.training.build import build_model
 from harness.tuning.objective import TrialGuard, objective_value, run_trial, value_bound
 from harness.tuning.outputs import FINISHED
 from harness.tuning.study import STUDIES_DIR, build_config, first_choices, load_study
-from harness.tuning.tune import TuneSettings, run_study
+from harness.tuning.tune import TuneSettings, enqueued_params, run_study
 from tests.quick_run import default_sigint
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -38,7 +38,8 @@ LONG = str(DATA / "tiny-study-long.yaml")  # 5,000-step trials
 
 
 def tune(*args: str, cwd: Path, wait: bool = True, **popen):
-    command = [sys.executable, "-m", "harness.tune", *args, "--no-progress"]
+    validation = () if "--validate" in args else ("--no-validate",)  # on by default; most tests skip it
+    command = [sys.executable, "-m", "harness.tune", *args, "--no-progress", *validation]
     env = {**os.environ, "SDL_VIDEODRIVER": "dummy", "PYTHONPATH": str(Path(__file__).parent.parent)}
     if not wait:
         return subprocess.Popen(
@@ -58,9 +59,12 @@ def states(study: optuna.Study) -> list[TrialState]:
 
 def test_every_study_file_parses_and_ddqn_starts_from_the_paper():
     names = {p.stem for p in STUDIES_DIR.glob("*.yaml")}
-    assert {"dqn", "ddqn", "dueling-ddqn", "ppo", "qrdqn", "cnn-dqn-stack"} <= names
+    assert names == {"dqn", "ddqn", "dueling-ddqn", "ppo", "qrdqn", "pixel-ppo"}  # one file a method
     for name in names:
-        assert load_study(name).n_evals >= 5  # enough evaluations for the pruner to act
+        study = load_study(name)
+        assert study.n_evals >= 5  # enough evaluations for the pruner to act
+        for experiment in study.enqueue:  # each known good configuration is a point of the space
+            assert enqueued_params(study, experiment)
     ddqn = load_study("ddqn").space
     assert ddqn["algo.tau"]["choices"] == [0.9, 0.99, 1.0]
     assert set(ddqn["optimizer"]["choices"]) == {"rmsprop", "adam", "adam_amsgrad"}
@@ -348,7 +352,7 @@ def test_objective_value_is_the_mean_over_the_schedule_with_the_last_result_carr
 
 def test_run_study_as_a_library_call(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    outcome = run_study(TuneSettings(TINY, trials=2, progress=False))
+    outcome = run_study(TuneSettings(TINY, trials=2, progress=False, validate=0))
     assert outcome.finished == 2 and outcome.failures == []
     assert outcome.counts["complete"] + outcome.counts["pruned"] == 2
     study = journal_study(tmp_path, "tiny-study")
@@ -366,7 +370,10 @@ def test_run_study_as_a_library_call(tmp_path, monkeypatch):
     with pytest.raises(HarnessError, match="--trials, --jobs and --seeds-per-trial"):
         TuneSettings(TINY, trials=0)
     journal = tmp_path / "docs" / "studies" / "kept" / "journal.log"  # a folder that does not exist yet
-    assert run_study(TuneSettings(TINY, trials=1, storage=str(journal), progress=False)).finished == 1
+    assert (
+        run_study(TuneSettings(TINY, trials=1, storage=str(journal), progress=False, validate=0)).finished
+        == 1
+    )
     assert journal.is_file()
 
 
@@ -385,17 +392,16 @@ def test_the_storage_password_never_reaches_output_or_files(tmp_path, postgres_u
 
 def test_enqueue_tries_a_rows_params_first_and_refuses_what_the_space_lacks(tmp_path, monkeypatch):
     from harness.tuning.study import load_study, overrides_for, space_params
-    from harness.tuning.tune import enqueued_params
 
-    dqn = load_study("dqn")
-    params = enqueued_params(dqn, "dqn-tuned")  # the committed row's provenance.params
-    assert params["policy.net_arch"] == "64-64" and params["train_freq"] == "4x4"  # labels again
-    provenance = read_mapping(ROOT / "harness" / "experiments" / "dqn-tuned.yaml")["provenance"]["params"]
-    assert overrides_for(dqn, params) == provenance  # the inverse of overrides_for
+    ddqn = load_study("ddqn")
+    params = enqueued_params(ddqn, "ddqn-tuned")  # the committed row's provenance.params
+    assert params["policy.net_arch"] == "64-64" and params["train_freq"] == "1x1"  # labels again
+    provenance = read_mapping(ROOT / "harness" / "experiments" / "ddqn-tuned.yaml")["provenance"]["params"]
+    assert overrides_for(ddqn, params) == provenance  # the inverse of overrides_for
     with pytest.raises(HarnessError, match="no choice of space.policy.net_arch"):
-        space_params(dqn, {**provenance, "policy.net_arch": [7, 7]}, "test")
-    with pytest.raises(HarnessError, match=r"outside space.algo.gamma \[0.9, 0.995\]"):
-        space_params(dqn, {**provenance, "algo.gamma": 0.5}, "test")
+        space_params(ddqn, {**provenance, "policy.net_arch": [7, 7]}, "test")
+    with pytest.raises(HarnessError, match=r"outside space.algo.gamma \[0.95, 0.999\]"):
+        space_params(ddqn, {**provenance, "algo.gamma": 0.5}, "test")
     monkeypatch.chdir(tmp_path)
     best = tmp_path / "best.yaml"
     raw = read_mapping(ROOT / "harness" / "experiments" / "ddqn-initial.yaml")
@@ -403,9 +409,11 @@ def test_enqueue_tries_a_rows_params_first_and_refuses_what_the_space_lacks(tmp_
     chosen |= {"policy.optimizer": "adam", "policy.optimizer_kwargs": {"eps": 1.0e-7}}
     best.write_text(yaml.safe_dump({**raw, "provenance": {"params": chosen}}))
     with pytest.raises(HarnessError, match=r"ddqn-initial .*learning_starts=999 is outside space"):
-        run_study(TuneSettings(TINY, trials=1, progress=False, enqueue=("ddqn-initial",)))  # its own values
+        run_study(
+            TuneSettings(TINY, trials=1, progress=False, enqueue=("ddqn-initial",), validate=0)
+        )  # its own values
     assert not (tmp_path / "runs").exists()  # refused before the storage was created
-    run_study(TuneSettings(TINY, trials=1, progress=False, enqueue=(str(best),)))
+    run_study(TuneSettings(TINY, trials=1, progress=False, enqueue=(str(best),), validate=0))
     assert enqueued_params(load_study("qrdqn"), "qrdqn-zoo") == {  # a row without provenance: its values
         "algo.learning_rate": 2.3e-3,
         "algo.gamma": 0.99,
@@ -538,3 +546,36 @@ def test_an_interrupted_study_is_one_message_and_its_exit_status_then_resumes(tm
     resumed = tune(TINY, "--trials", str(finished + 1), cwd=tmp_path)
     assert resumed.returncode == 0, resumed.stderr
     assert f"{finished} of {finished + 1} trials finished" in resumed.stdout
+
+
+def test_validation_is_on_by_default_and_the_sampler_seed_comes_from_the_study_name():
+    from harness.tune import parser
+
+    assert parser().parse_args(["ddqn"]).validate == 5
+    assert parser().parse_args(["ddqn", "--no-validate"]).validate == 0
+    assert parser().parse_args(["ddqn", "--validate", "3"]).validate == 3
+    assert TuneSettings("ddqn").validate == 5
+    seeds = {TuneSettings(name).seed for name in ("ddqn", "dqn", "dueling-ddqn", "ppo", "qrdqn")}
+    assert len(seeds) == 5  # two studies do not draw the same start-up trials
+    assert TuneSettings("ddqn").seed == TuneSettings("ddqn").seed  # and a study's seed is stable
+    assert TuneSettings("ddqn", sampler_seed=17).seed == 17
+
+
+def test_the_study_bar_counts_env_steps_of_finished_and_running_trials(tmp_path):
+    """Its ETA is tqdm's rate over env steps: a finished trial counts whole, a running one its
+    finished seeds and its current seed's episodes.csv, so the bar moves from the first episode on."""
+    from harness.tuning.progress import StudyProgress
+
+    study = optuna.create_study(direction="maximize")
+    study.add_trial(optuna.trial.create_trial(value=1.0))  # finished: seeds x steps
+    running = study.ask()
+    running.set_user_attr("seeds", [7, 8])
+    running.set_user_attr("seed_values", [3.0])  # seed 7 trained, seed 8 training
+    folder = tmp_path / f"trial-{running.number}" / "seed-8"
+    folder.mkdir(parents=True)
+    (folder / "episodes.csv").write_text("episode,timesteps,score,wall_s\n1,40,40,0.1\n2,90,50,0.2\n")
+    bar = StudyProgress(study, tmp_path, trials=4, seeds=2, steps=100, enabled=False)
+    assert bar.bar.total == 800 and bar.work_done() == 200 + 100 + 90
+    with bar.ticking(every=0.01):
+        (folder / "episodes.csv").write_text("episode,timesteps,score,wall_s\n1,40,40,0.1\n2,150,110,0.3\n")
+    assert bar.bar.n == 200 + 100 + 100  # a seed's steps are capped at its budget

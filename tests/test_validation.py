@@ -4,6 +4,7 @@ the wall-time constraint, and the validation stage (harness.tuning.validation)."
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -232,6 +233,13 @@ def test_validation_resumes_after_a_kill(tmp_path):
     assert all(path.stat().st_mtime_ns == mtime for path, mtime in kept.items())  # not retrained
     assert len(list(folder.glob("trial-*/seed-*/test.json"))) == len(VALIDATION_SEEDS)
     assert "validated: trial 0" in second.stdout
+    lines = second.stdout.strip().splitlines()
+    table = lines[lines.index(next(line for line in lines if line.startswith("validated: trial 0"))) + 2 :][
+        :5
+    ]
+    assert [int(line.split()[0]) for line in table] == list(VALIDATION_SEEDS)  # a row per seed
+    assert all(float(line.split()[1]) >= 0 and float(line.split()[2]) > 0 for line in table)  # score, wall
+    assert re.fullmatch(r"wall \d+ s", lines[-1])  # the total, last
 
 
 def test_enqueued_trials_are_validated_whatever_their_value():

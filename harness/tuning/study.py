@@ -50,6 +50,7 @@ class StudyDef:
     objective: str = "schedule"  # a seed's value: the schedule's mean, or the final policy's score
     final_episodes: int = 50  # episodes of the final policy's score (objective: final)
     wall_limit: float | None = None  # seconds: a trial over it (median seed training wall) is infeasible
+    enqueue: tuple[str, ...] = ()  # experiments whose params are tried first (the known good configs)
 
     @property
     def n_evals(self) -> int:
@@ -87,7 +88,7 @@ def load_study(method: str) -> StudyDef:
     path = find_yaml(method, STUDIES_DIR, "study")
     source = str(path)
     data = read_mapping(path)
-    allowed = {"method", "base", "zoo", "trial", "space", "pruner"}
+    allowed = {"method", "base", "zoo", "trial", "space", "pruner", "enqueue"}
     for key in data:
         if key not in allowed:
             raise HarnessError(f"{source}: unknown key {key!r}; allowed: {', '.join(sorted(allowed))}")
@@ -141,6 +142,9 @@ def load_study(method: str) -> StudyDef:
         raise HarnessError(f"{source}: space must be a non-empty mapping of parameters")
     for name, spec in data["space"].items():
         _check_param(source, name, spec)
+    enqueue = data.get("enqueue", [])
+    if not isinstance(enqueue, list) or not all(isinstance(name, str) for name in enqueue):
+        raise HarnessError(f"{source}: enqueue must be a list of experiment names, got {enqueue!r}")
     study = StudyDef(
         data["method"],
         data["base"],
@@ -157,9 +161,11 @@ def load_study(method: str) -> StudyDef:
         objective,
         final_episodes,
         None if wall_limit is None else float(wall_limit),
+        tuple(enqueue),
     )
-    if study.zoo is not None:
-        load_raw(study.zoo)  # an unknown experiment name fails here, naming it
+    for name in (study.zoo, *study.enqueue):
+        if name is not None:
+            load_raw(name)  # an unknown experiment name fails here, naming it
     build_config(study, first_choices(study.space))  # keys must exist
     return study
 

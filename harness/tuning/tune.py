@@ -9,6 +9,7 @@ import os
 import socket
 import statistics
 import time
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,7 +17,6 @@ from typing import Any
 
 import optuna
 from optuna.trial import TrialState
-from tqdm.auto import tqdm
 
 from harness.config.experiment import load_raw, resolve
 from harness.core.cli import HeldStops
@@ -26,6 +26,7 @@ from harness.execution.pool import Event, Task, can_fork, run_tasks, threads_per
 from harness.runfolder.status import RUNS_DIR
 from harness.tuning.objective import run_trial, trial_seeds
 from harness.tuning.outputs import FINISHED, preload, write_outputs
+from harness.tuning.progress import StudyProgress
 from harness.tuning.pruning import PeerMedianPruner
 from harness.tuning.storage import is_journal, open_storage, redact, settle_running
 from harness.tuning.study import StudyDef, load_study, space_params
@@ -44,8 +45,8 @@ class TuneSettings:
     storage: str | None = None
     study_name: str | None = None
     seeds_per_trial: int | None = None  # None: the study file's trial.seeds
-    validate: int = 0  # then retrain the top N trials on the validation seeds (harness.tuning.validation)
-    sampler_seed: int = 0
+    validate: int = 5  # then retrain the top N trials on the validation seeds (0: none; tuning.validation)
+    sampler_seed: int | None = None  # None: drawn from the study name (:attr:`seed`)
     heartbeat: int = 10
     grace: int = 30
     pruner: str = "median"
@@ -66,6 +67,12 @@ class TuneSettings:
     @property
     def name(self) -> str:
         return self.study_name or Path(self.method).stem
+
+    @property
+    def seed(self) -> int:
+        """The TPE seed (worker i samples with seed + i): ``sampler_seed``, or one drawn from the study
+        name, so that two studies do not draw the same start-up trials."""
+        return self.sampler_seed if self.sampler_seed is not None else zlib.crc32(self.name.encode()) % 2**31
 
     @property
     def study_dir(self) -> Path:
@@ -165,7 +172,7 @@ def worker(settings: TuneSettings, index: int) -> None:
         storage=settings.storage_handle(),
         direction="maximize",
         load_if_exists=True,
-        sampler=optuna.samplers.TPESampler(seed=settings.sampler_seed + index),
+        sampler=optuna.samplers.TPESampler(seed=settings.seed + index),
         pruner=pruner,
     )
     remaining = settings.trials - finished_count(study)
@@ -179,24 +186,24 @@ def worker(settings: TuneSettings, index: int) -> None:
             timeout=settings.timeout,
             callbacks=[optuna.study.MaxTrialsCallback(settings.trials, states=FINISHED)],
             catch=CAUGHT,
-            show_progress_bar=settings.jobs == 1 and settings.progress,
+            show_progress_bar=False,  # the study's own bar (StudyProgress) counts env steps
         )
 
 
-def _workers(settings: TuneSettings, study: optuna.Study) -> list[str]:
+def _progress(settings: TuneSettings, study: optuna.Study, study_def: StudyDef) -> StudyProgress:
+    seeds = settings.seeds_per_trial or study_def.seeds
+    steps = int(study_def.budget["timesteps"])
+    return StudyProgress(
+        study, settings.study_dir / "trials", settings.trials, seeds, steps, settings.progress
+    )
+
+
+def _workers(settings: TuneSettings, study: optuna.Study, study_def: StudyDef) -> list[str]:
     """--jobs workers (local processes, or Ray tasks with --ray) with a progress bar over the shared
     study; returns their failures."""
-    bar = tqdm(
-        total=settings.trials, initial=finished_count(study), unit="trial", disable=not settings.progress
-    )
+    bar = _progress(settings, study, study_def)
     failures: list[str] = []
-
-    def tick() -> None:
-        bar.n = min(settings.trials, finished_count(study))
-        complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-        if complete:
-            bar.set_postfix_str(f"best {max(t.value or 0.0 for t in complete):.1f}")
-        bar.refresh()
+    tick = bar.tick
 
     preloaded = False
 
@@ -229,7 +236,8 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study_def = load_study(settings.method)
-    queued = [enqueued_params(study_def, name) for name in settings.enqueue]  # checked before any write
+    # the study file's known good configurations, then --enqueue's; checked before any write
+    queued = [enqueued_params(study_def, name) for name in (*study_def.enqueue, *settings.enqueue)]
     if settings.ray is not None:
         check_cluster_storage(settings.ray, is_journal(settings.storage))  # before any storage is opened
     storage = settings.storage_handle()
@@ -240,14 +248,22 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
         study.enqueue_trial(params, skip_if_exists=True)
     where = redact(settings.storage) if settings.storage else settings.study_dir / "journal.log"
     done = finished_count(study)
-    print(f"study {settings.name}: {done} of {settings.trials} trials finished; storage {where}")
+    print(
+        f"study {settings.name}: {done} of {settings.trials} trials finished; storage {where}; "
+        f"sampler seed {settings.seed}; validation: {settings.validate or 'off'}"
+    )
     start = time.perf_counter()
     failures: list[str] = []
     if settings.jobs == 1 and settings.ray is None:
         torch.set_num_threads(threads_per_worker(1))
-        worker(settings, 0)
+        bar = _progress(settings, study, study_def)
+        try:
+            with bar.ticking():
+                worker(settings, 0)
+        finally:
+            bar.close()
     else:
-        failures = _workers(settings, study)
+        failures = _workers(settings, study, study_def)
     if still := settle_running(study, storage):
         print(f"study {settings.name}: {still} trials still marked running (their workers keep beating)")
     trials = study.get_trials(deepcopy=False)
@@ -255,13 +271,16 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
     best = write_outputs(study, study_def, settings.study_dir)
     validated = None
     if settings.validate and not failures:
-        from harness.tuning.validation import validate_top_trials  # scipy and the runners: when used
+        from harness.tuning.validation import VALIDATION_SEEDS, validate_top_trials  # scipy: when used
 
         chosen = validate_top_trials(
             study, study_def, settings.study_dir, settings.validate, settings.jobs, settings.progress
         )
         validated = {
             "trial": chosen.trial,
+            "seeds": VALIDATION_SEEDS,
+            "walls": chosen.walls,
+            "solved": chosen.solved,
             "scores": chosen.scores,
             "worst": chosen.worst,
             "mean": chosen.mean,
