@@ -91,9 +91,7 @@ def measure(job: str, side: str, seed: int) -> float:
     from harness.config.experiment import load_experiment
     from harness.training.train import train
 
-    overrides = [*extra, "budget.episodes=null", f"budget.timesteps={steps}", *SIDES[side][1]]
-    if experiment != "ddqn-initial":
-        overrides = [o for o in overrides if o != "budget.episodes=null"]
+    overrides = [*extra, f"budget.timesteps={steps}", *SIDES[side][1]]  # extra: an episode budget's off
     config = load_experiment(experiment, overrides)
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()

@@ -51,18 +51,19 @@ class StudyProgress:
             current = min(self.steps, int(last["timesteps"]))
         return done * self.steps + current
 
-    def work_done(self) -> int:
-        """The env steps done so far, as the bar counts them."""
-        finished = len(self.study.get_trials(deepcopy=False, states=FINISHED))
-        running = self.study.get_trials(deepcopy=False, states=(TrialState.RUNNING,))
-        done = min(finished, self.trials) * self.per_trial + sum(self._running_steps(t) for t in running)
-        return min(self.trials * self.per_trial, done)
+    def work_done(self, trials: list[optuna.trial.FrozenTrial] | None = None) -> int:
+        """The env steps done so far, as the bar counts them (of ``trials``, the study's by default)."""
+        trials = self.study.get_trials(deepcopy=False) if trials is None else trials
+        finished = sum(t.state in FINISHED for t in trials)
+        running = sum(self._running_steps(t) for t in trials if t.state == TrialState.RUNNING)
+        return min(self.trials * self.per_trial, min(finished, self.trials) * self.per_trial + running)
 
     def tick(self) -> None:
-        self.bar.n = self.work_done()
-        finished = len(self.study.get_trials(deepcopy=False, states=FINISHED))
-        complete = self.study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-        best = f", best {max(t.value or 0.0 for t in complete):.1f}" if complete else ""
+        trials = self.study.get_trials(deepcopy=False)  # one read of the storage a tick
+        self.bar.n = self.work_done(trials)
+        finished = sum(t.state in FINISHED for t in trials)
+        values = [t.value or 0.0 for t in trials if t.state == TrialState.COMPLETE]
+        best = f", best {max(values):.1f}" if values else ""
         self.bar.set_postfix_str(f"{min(finished, self.trials)}/{self.trials} trials{best}")
         self.bar.refresh()
 
