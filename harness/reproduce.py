@@ -1,6 +1,7 @@
 """``python -m harness.reproduce`` (``make reproduce``): every experiment x seeds, resumable, then the report.
 
-The matrix is every experiment whose YAML says ``group: paper``, ``comparison``, ``zoo`` or ``tuned``. Runs
+The matrix is every experiment of ``--task``'s tasks (default cartpole: the paper's) whose YAML says
+``group: paper``, ``comparison``, ``zoo`` or ``tuned``. Runs
 go through ``--jobs`` worker processes (default: the number of cores), each with cores/jobs torch
 threads, longest first. Each run is trained, then tested on 100 held-out seeds (a video for seed
 0). Finished runs are skipped on a re-run; Ctrl-C marks the interrupted runs failed, and a killed
@@ -15,6 +16,7 @@ import sys
 from pathlib import Path
 
 from harness.core.cli import ArgumentParser, exit_status, run_cli, stop_on_sigterm
+from harness.core.tasks import TASKS
 from harness.execution.reproduce import ReproduceSettings, run
 
 
@@ -29,6 +31,13 @@ def parser() -> ArgumentParser:
         "one core here)",
     )
     parser.add_argument("--only", nargs="+", default=(), metavar="EXP", help="just these experiments")
+    parser.add_argument(
+        "--task",
+        default="cartpole",
+        choices=(*TASKS, "all"),
+        help="whose matrix: cartpole (default, the paper's), acrobot (Acrobot-v1), lunarlander "
+        "(LunarLander-v3) or all",
+    )
     parser.add_argument(
         "--jobs", type=int, default=os.cpu_count() or 1, help="worker processes (default: cores)"
     )

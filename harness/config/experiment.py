@@ -17,6 +17,7 @@ from typing import Any
 from harness.config.methods import METHODS, Method, get_method
 from harness.config.schema import check_algo_type, check_algo_value, check_shape
 from harness.core.errors import HarnessError
+from harness.core.tasks import PAPER_TASK, check_task
 from harness.core.yamlio import dump_yaml, parse_yaml, read_mapping
 
 EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
@@ -28,9 +29,14 @@ side. A pixel experiment's default stays 1: a batched CNN may round a near-tie d
 
 @dataclass(frozen=True)
 class EnvSpec:
-    """CartPole as an experiment sees it (SPEC.md: environment, reward shaping, pixels)."""
+    """The task as an experiment sees it (SPEC.md: environment, reward shaping, pixels).
 
-    id: str = "CartPole-v1"
+    ``terminal_reward``, pixels and the renderers are the paper's CartPole's (harness.core.tasks);
+    ``normalize`` wraps the training envs in SB3's VecNormalize (observations and rewards, its
+    defaults, as rl-zoo3's ``normalize: true``); the test plays on the training's observation
+    statistics, frozen."""
+
+    id: str = PAPER_TASK
     terminal_reward: float | None = None  # the reward of a terminating step; None: unshaped
     observation: str = "state"  # state | pixels
     frame_stack: int = 1
@@ -39,6 +45,7 @@ class EnvSpec:
     renderer: str = (
         "pygame"  # pixels only: pygame (render() + PixelObservation) | fast (harness.envs.fast_render)
     )
+    normalize: bool = False
 
     @property
     def pixels(self) -> bool:
@@ -220,6 +227,24 @@ def _resolve_policy(
     return _layered(defaults, _fixed(method, "policy"), given)
 
 
+def check_env(env: Mapping[str, Any], source: str) -> None:
+    """The task is one the harness supports, and CartPole's own parts (the paper's reward shaping,
+    pixels) stay on CartPole; each refusal is one line naming what to change."""
+    found = check_task(env.get("id", PAPER_TASK), source)
+    if found.paper:
+        return
+    if env.get("terminal_reward") is not None:
+        raise HarnessError(
+            f"{source}: env.terminal_reward is the paper's CartPole reward shaping; {found.id} trains on "
+            "its own rewards: set env.terminal_reward: null"
+        )
+    if env.get("observation", "state") != "state":
+        raise HarnessError(
+            f"{source}: env.observation {env['observation']} is CartPole's pixel pipeline; {found.id} "
+            "observes its state: leave env.observation out"
+        )
+
+
 def resolve(raw: Mapping[str, Any], source: str, name: str) -> Experiment:
     """Check ``raw`` (an experiment YAML's mapping) and resolve it; ``raw`` is not changed.
 
@@ -231,6 +256,7 @@ def resolve(raw: Mapping[str, Any], source: str, name: str) -> Experiment:
     method = get_method(raw["method"], source)
     _check_fixed(raw, method, source)
     env_given = raw.get("env") or {}
+    check_env(env_given, source)
     env = EnvSpec(**{"downsample": 2 if env_given.get("observation") == "pixels" else None, **env_given})
     algo = _resolve_algo(raw, method, source)
     return Experiment(

@@ -96,13 +96,17 @@ TOP_LEVEL: dict[str, Rule] = {
 # Shape checks of the non-algo sections: key -> (test, what is allowed).
 SECTION_RULES: dict[str, dict[str, Rule]] = {
     "env": {
-        "id": (lambda v: v == "CartPole-v1", "CartPole-v1 (the environment this harness reproduces)"),
+        "id": (
+            lambda v: isinstance(v, str) and bool(v.strip()),
+            "a gymnasium env id with Discrete actions and Box observations (e.g. CartPole-v1, Acrobot-v1)",
+        ),
         "terminal_reward": (lambda v: v is None or is_number(v), "a number or null (no shaping)"),
         "observation": (lambda v: v in OBSERVATIONS, f"one of {_names(OBSERVATIONS)}"),
         "frame_stack": (_positive_int, "an integer >= 1"),
         "n_envs": (_positive_int, "an integer >= 1"),
         "downsample": (_positive_int, "an integer >= 1 (every N-th pixel)"),
         "renderer": (lambda v: v in RENDERERS, f"one of {_names(RENDERERS)}"),
+        "normalize": (lambda v: isinstance(v, bool), "true or false (SB3's VecNormalize, as rl-zoo3's)"),
     },
     "policy": {
         "net_arch": (

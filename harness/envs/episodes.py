@@ -16,7 +16,9 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 from custom_policies.speed.greedy import greedy_paths, sure_argmax
 from harness.config.experiment import Experiment
 from harness.envs.cartpole_batch import CartPoleBatch, FramesBatch, serves
+from harness.core.tasks import task
 from harness.envs.make import fast_pixels, frame_stack, make_env
+from harness.envs.normalize import ObservationStats
 from harness.envs.pixels import FastPixelObservation
 
 TEST_SEED_BASE = 1_000_000  # final test episodes (harness.evaluate)
@@ -43,7 +45,9 @@ def _episode_env(config: Experiment, video_dir: Path | None) -> gym.Env[Any, Any
     return RecordVideo(env, str(video_dir), episode_trigger=lambda episode: episode == 0, name_prefix="test")
 
 
-def greedy_predictor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarray]:
+def greedy_predictor(
+    model: BaseAlgorithm, normalize: ObservationStats | None = None
+) -> Callable[[np.ndarray], np.ndarray]:
     """Observations (batch, ...) -> greedy actions (batch,): ``model.predict(obs, deterministic=True)``
     of each row alone, bit for bit; on :func:`~custom_policies.speed.greedy.greedy_actions`'s short path
     where the policy has one (SB3's DQN, QR-DQN, PPO and TRPO MLPs: a few times faster a call).
@@ -52,11 +56,18 @@ def greedy_predictor(model: BaseAlgorithm) -> Callable[[np.ndarray], np.ndarray]
     forward pass, and only the rows whose argmax is not sure
     (:func:`~custom_policies.speed.greedy.sure_argmax`,
     near-ties) are decided again alone, so a batch's actions are those of its rows one at a time.
-    Elsewhere (a CNN) a batch is one ``predict``, which may round a near-tie differently.
+    Elsewhere (a CNN) a batch is one ``predict``, which may round a near-tie differently. With
+    ``normalize`` (a run trained under VecNormalize) the observations are normalised first.
     """
     lean, scores = greedy_paths(model.policy)
     device = model.policy.device
+    if normalize is not None:
+        raw = _predictor(model, lean, scores, device)
+        return lambda obs: raw(normalize(obs))
+    return _predictor(model, lean, scores, device)
 
+
+def _predictor(model: BaseAlgorithm, lean: Any, scores: Any, device: th.device) -> Callable[[np.ndarray], np.ndarray]:
     def one(obs: np.ndarray) -> np.ndarray:
         if lean is None:
             return model.predict(obs, deterministic=True)[0]
@@ -85,8 +96,10 @@ def run_episodes(
     seeds: list[int],
     video_dir: Path | None = None,
     arrays: bool = True,
-) -> list[int]:
-    """Scores (episode lengths) of greedy episodes (argmax Q / most probable action), one per seed.
+    normalize: ObservationStats | None = None,
+) -> list[int] | list[float]:
+    """Scores of greedy episodes (argmax Q / most probable action), one per seed: on CartPole the
+    episode lengths, on any other task the episode returns (harness.core.tasks).
 
     ``test.batch`` episodes are played at once: each in its own environment exactly as alone (reset
     with its seed, its own frame stack), their observations stacked into one ``predict`` a step, and a
@@ -101,11 +114,12 @@ def run_episodes(
 
     :param arrays: False steps each episode's own env even where arrays would serve (bench_test's
         reference side).
+    :param normalize: the observation statistics of a run trained under VecNormalize.
     """
-    predict = greedy_predictor(model)
+    predict = greedy_predictor(model, normalize)
     pending = list(enumerate(seeds))[::-1]
     players = _players(config, video_dir) if arrays else _OneByOne(config, video_dir)
-    scores: dict[int, int] = {}
+    scores: dict[int, Any] = {}
     while pending or len(players):
         while pending and len(players) < config.test_batch:
             players.add(*pending.pop())
@@ -122,7 +136,7 @@ class _Players(Protocol):
 
     def observations(self) -> np.ndarray: ...
 
-    def step(self, actions: np.ndarray) -> list[tuple[int, int]]: ...
+    def step(self, actions: np.ndarray) -> list[tuple[int, Any]]: ...
 
 
 def _players(config: Experiment, video_dir: Path | None) -> _Players:
@@ -159,22 +173,23 @@ class _OneByOne:
     def observations(self) -> np.ndarray:
         return np.concatenate([episode.obs for episode in self.active])
 
-    def step(self, actions: np.ndarray) -> list[tuple[int, int]]:
+    def step(self, actions: np.ndarray) -> list[tuple[int, Any]]:
         ended = [
             episode for episode, action in zip(self.active, actions, strict=True) if episode.step(action)
         ]
         self.active = [episode for episode in self.active if episode not in ended]
-        return [(episode.index, episode.steps) for episode in ended]
+        return [(episode.index, episode.score) for episode in ended]
 
 
 class _Episode:
     """One greedy episode, reset with its seed: in SB3's one-env DummyVecEnv (with its frame stack)
     where the experiment stacks frames, else on the environment itself, as that VecEnv steps it (the
     observation in the space's dtype with a batch axis, the same action, done = terminated or
-    truncated) without its per-step copies."""
+    truncated) without its per-step copies. Its score is its length on CartPole, else its return."""
 
     def __init__(self, index: int, config: Experiment, seed: int, video_dir: Path | None) -> None:
-        self.index, self.steps = index, 0
+        self.index, self.steps, self.reward = index, 0, 0.0
+        self.by_length = task(config.env.id).paper
         env = _episode_env(config, video_dir)
         self.dtype = env.observation_space.dtype
         self.env: gym.Env[Any, Any] | VecEnv
@@ -188,15 +203,21 @@ class _Episode:
             obs = np.asarray(env.reset(seed=seed)[0], dtype=self.dtype)[None]
         self.obs = obs
 
+    @property
+    def score(self) -> int | float:
+        return self.steps if self.by_length else self.reward
+
     def step(self, action: np.ndarray) -> bool:
         """Play ``action``; True (and the env closed) when the episode ended."""
         self.steps += 1
         if isinstance(self.env, VecEnv):
-            obs, _, dones, _ = self.env.step(np.asarray(action)[None])
-            done = bool(dones[0])
+            obs, rewards, dones, _ = self.env.step(np.asarray(action)[None])
+            reward, done = float(rewards[0]), bool(dones[0])
         else:
-            raw, _, terminated, truncated, _ = self.env.step(action)
+            raw, step_reward, terminated, truncated, _ = self.env.step(action)
             obs, done = np.asarray(raw, dtype=self.dtype)[None], terminated or truncated
+            reward = float(step_reward)
+        self.reward += reward
         if done:
             self.env.close()
             return True

@@ -1,4 +1,5 @@
-"""Environments: CartPole-v1 with the paper's reward shaping, single or vectorised for SB3."""
+"""Environments: the experiment's task (CartPole-v1 with the paper's reward shaping, or any other
+discrete-action task as gymnasium registers it), single or vectorised for SB3."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ from typing import Any, SupportsFloat
 
 import gymnasium as gym
 from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecFrameStack
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecFrameStack, VecNormalize
 
 from harness.config.experiment import Experiment
 from harness.envs.pixels import FastPixelObservation, PixelObservation, RenderState, VecFastPixels
@@ -68,7 +69,9 @@ def frame_stack(vec_env: VecEnv, config: Experiment) -> VecEnv:
 def make_vec_env(config: Experiment, seed: int) -> VecEnv:
     """SB3's ``make_vec_env`` over :func:`make_env`: Monitor outermost, so it records shaped rewards.
 
-    With ``env.renderer: fast`` one :class:`VecFastPixels` call draws all envs' observations.
+    With ``env.renderer: fast`` one :class:`VecFastPixels` call draws all envs' observations. With
+    ``env.normalize``, SB3's VecNormalize (its defaults, the algorithm's gamma for the return's scale,
+    as rl-zoo3 sets it) wraps them, under the frame stack as rl-zoo3 orders them.
     """
     fast = fast_pixels(config)
     vec_env: VecEnv = sb3_make_vec_env(
@@ -76,4 +79,6 @@ def make_vec_env(config: Experiment, seed: int) -> VecEnv:
     )
     if fast:
         vec_env = VecFastPixels(vec_env, config.env.downsample or 2)
+    if config.env.normalize:
+        vec_env = VecNormalize(vec_env, gamma=float(config.algo.get("gamma", 0.99)))
     return frame_stack(vec_env, config)

@@ -14,6 +14,7 @@ import pandas as pd
 
 from harness.config.experiment import Experiment, list_experiments, load_experiment, read_run_config
 from harness.core.errors import HarnessError
+from harness.core.tasks import TASKS
 from harness.execution.cluster import connect, run_jobs_on_ray
 from harness.execution.pool import Task, run_tasks
 from harness.execution.progress import MatrixProgress, Workload
@@ -68,14 +69,22 @@ class ReproduceSettings:
     ray: str | None = None  # a Ray cluster address: each run a task there (harness.execution.cluster)
     ray_cpus: int = 1  # CPUs (torch threads) each run's task asks for on Ray
     overrides: tuple[str, ...] = ()  # --set KEY=VALUE for every experiment of the matrix
+    task: str = "cartpole"  # whose rows the matrix holds: a key of harness.core.tasks.TASKS, or all
 
     def __post_init__(self) -> None:
         if self.seeds < 1 or self.pixel_seeds < 0 or self.jobs < 1:
             raise HarnessError("--seeds and --jobs must be at least 1, --pixel-seeds at least 0")
+        if self.task != "all" and self.task not in TASKS:
+            raise HarnessError(f"--task must be one of {', '.join(TASKS)} or all, got {self.task!r}")
         check_device(self.device)
         for option, path in (("--runs-dir", self.runs), ("--results-dir", self.results)):
             if path.exists() and not path.is_dir():
                 raise HarnessError(f"{option} {path} is a file; give a folder")
+
+    @property
+    def env_ids(self) -> tuple[str, ...]:
+        """The env ids of ``--task``'s rows."""
+        return tuple(TASKS.values()) if self.task == "all" else (TASKS[self.task],)
 
     @property
     def runs(self) -> Path:
@@ -117,11 +126,12 @@ def _names(only: tuple[str, ...]) -> list[str]:
 
 
 def matrix(settings: ReproduceSettings) -> list[Job]:
-    """The runs to do: each experiment of the matrix groups (or ``--only``) x its seeds."""
+    """The runs to do: each experiment of the matrix groups on ``--task``'s tasks (or ``--only``) x its
+    seeds."""
     jobs = []
     for name in _names(settings.only):
         config = load_experiment(name)
-        if not settings.only and config.group not in MATRIX_GROUPS:
+        if not settings.only and (config.group not in MATRIX_GROUPS or config.env.id not in settings.env_ids):
             continue
         overrides = (*(quick_overrides(config) if settings.quick else ()), *settings.overrides)
         estimate = QUICK_ESTIMATE_S if settings.quick else config.estimate_s or FALLBACK_ESTIMATE_S

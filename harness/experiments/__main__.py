@@ -16,7 +16,10 @@ def main(argv: list[str] | None = None) -> int:
     for name in names:
         config = load_experiment(name)
         paper = f"  [paper: {config.paper_score}]" if config.paper_score is not None else ""
-        print(f"{name:<{width}}  {config.group:<10}  {config.method:<12}  {config.description}{paper}")
+        print(
+            f"{name:<{width}}  {config.env.id:<14}  {config.group:<10}  {config.method:<12}  "
+            f"{config.description}{paper}"
+        )
     return 0
 
 

@@ -15,6 +15,7 @@ from tqdm.auto import tqdm
 
 from harness.config.experiment import Experiment
 from harness.envs.episodes import EVAL_SEED_BASE, held_out_seeds, run_episodes
+from harness.envs.normalize import ObservationStats
 
 
 def budget_callbacks(config: Experiment) -> tuple[int, list[BaseCallback]]:
@@ -108,7 +109,7 @@ class PeriodicEval(BaseCallback):
         same at every evaluation), timed as evaluation."""
         begin = time.perf_counter()
         seeds = held_out_seeds(first + episodes, EVAL_SEED_BASE)[first:]
-        scores = run_episodes(self.model, self.config, seeds)
+        scores = run_episodes(self.model, self.config, seeds, normalize=ObservationStats.of(self.model))
         self.eval_seconds += time.perf_counter() - begin
         return scores
 

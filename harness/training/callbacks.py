@@ -159,7 +159,8 @@ class _CsvScalars(BaseCallback):
 class EpisodeLogger(_CsvScalars):
     """One ``episodes.csv`` row per finished training episode: score, reward and the paper's metrics.
 
-    score is the episode length and reward the sum of shaped rewards (from SB3's Monitor). loss and
+    score is the episode length on CartPole (``by_length``) and the episode return elsewhere, reward
+    the sum of shaped rewards (from SB3's Monitor, under any VecNormalize: the env's own rewards). loss and
     accuracy are means over the gradient steps since the previous episode, from an algorithm that
     :class:`~custom_policies.metrics.ReportsStepMetrics`. q_value is the mean over the episode's
     states of the method's value estimate, computed with the network at the episode's end in one
@@ -168,6 +169,7 @@ class EpisodeLogger(_CsvScalars):
     :param run_dir: the run folder.
     :param method: the method's entry: its value estimate and whether it explores.
     :param states: the training env's :class:`VecEpisodeStates` wrapper.
+    :param by_length: score an episode by its length (CartPole), else by its return.
     """
 
     columns = EPISODE_COLUMNS
@@ -175,9 +177,11 @@ class EpisodeLogger(_CsvScalars):
     scalars = ("score", "reward", "loss", "accuracy", "q_value", "epsilon")
     filename = "episodes.csv"
 
-    def __init__(self, run_dir: Path, method: Method, states: VecEpisodeStates) -> None:
+    def __init__(
+        self, run_dir: Path, method: Method, states: VecEpisodeStates, by_length: bool = True
+    ) -> None:
         super().__init__(run_dir)
-        self.method, self.states = method, states
+        self.method, self.states, self.by_length = method, states, by_length
 
     def _on_training_start(self) -> None:
         super()._on_training_start()
@@ -200,7 +204,7 @@ class EpisodeLogger(_CsvScalars):
             {
                 "episode": self._episodes,
                 "timesteps": self.num_timesteps,
-                "score": int(info["episode"]["l"]),
+                "score": int(info["episode"]["l"]) if self.by_length else float(info["episode"]["r"]),
                 "reward": float(info["episode"]["r"]),
                 **metrics,
                 "q_value": float(state_values(model, self.method, states).mean()),

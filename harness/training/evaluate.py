@@ -14,7 +14,9 @@ import numpy as np
 from harness.config.experiment import read_run_config
 from harness.config.schema import RENDERERS
 from harness.core.errors import HarnessError
+from harness.core.tasks import task
 from harness.envs.episodes import held_out_seeds, run_episodes
+from harness.envs.normalize import FILENAME, ObservationStats
 from harness.runfolder.status import read_status, write_atomic
 from harness.training.build import check_device
 from harness.training.safe_load import load_model
@@ -45,10 +47,12 @@ def evaluate(
         )
     if read_status(run_dir) != "done" or not (run_dir / "model.zip").is_file():
         raise HarnessError(f"{run_dir} holds no finished run (status {read_status(run_dir)}); train it first")
+    config, _ = read_run_config(run_dir / "config.yaml")
+    if config.env.normalize and not (run_dir / FILENAME).is_file():
+        raise HarnessError(f"{run_dir} trained under VecNormalize but has no {FILENAME}; train it again")
     check_device(device)
     if episodes is not None and episodes <= 0:
         raise HarnessError(f"--episodes must be positive, got {episodes}")
-    config, _ = read_run_config(run_dir / "config.yaml")
     if renderer is not None:
         if renderer not in RENDERERS:
             raise HarnessError(f"--renderer must be one of {', '.join(RENDERERS)}, got {renderer!r}")
@@ -63,12 +67,14 @@ def evaluate(
     episodes = episodes or config.test_episodes
     model = load_model(config, run_dir / "model.zip", device=device)
     seeds = held_out_seeds(episodes)
-    scores = run_episodes(model, config, seeds, run_dir / "videos" if video else None)
+    normalize = ObservationStats.read(run_dir) if config.env.normalize else None
+    scores = run_episodes(model, config, seeds, run_dir / "videos" if video else None, normalize=normalize)
+    kind = int if task(config.env.id).paper else float  # CartPole's scores are lengths
     result = {
         "mean": float(np.mean(scores)),
         "std": float(np.std(scores)),
-        "min": int(np.min(scores)),
-        "max": int(np.max(scores)),
+        "min": kind(np.min(scores)),
+        "max": kind(np.max(scores)),
         "scores": scores,
         "episodes": episodes,
         "seeds": seeds,

@@ -15,8 +15,10 @@ from custom_policies.speed.memory import keep_freed_memory
 from harness.config.experiment import Experiment, dump_run_config
 from harness.config.methods import EXTRACTORS, get_method
 from harness.core.errors import HarnessError
+from harness.core.tasks import task
 from harness.envs.episodes import MAX_TRAIN_SEED
 from harness.envs.make import make_vec_env
+from harness.envs.normalize import FILENAME, ObservationStats
 from harness.runfolder.status import check_run_dir, prepare_run_dir, set_status, write_atomic
 from harness.training.budget import EpisodeProgressBar, PeriodicEval, budget_callbacks
 from harness.training.build import build_model, check_device, check_replay_memory
@@ -63,7 +65,8 @@ def train(
     try:
         model.set_logger(configure(str(run_dir), ["tensorboard"]))
         total, stops = budget_callbacks(config)
-        hooks = [*stops, *callbacks, EpisodeLogger(run_dir, get_method(config.method), env)]
+        logger = EpisodeLogger(run_dir, get_method(config.method), env, task(config.env.id).paper)
+        hooks = [*stops, *callbacks, logger]
         if isinstance(model, OnPolicyAlgorithm):
             hooks.append(EpochLogger(run_dir))
         episodes = config.budget.episodes
@@ -71,6 +74,8 @@ def train(
             hooks.append(EpisodeProgressBar(episodes))
         model.learn(total, callback=CallbackList(hooks), progress_bar=progress_bar and not episodes)
         model.save(run_dir / "model.zip")
+        if (stats := ObservationStats.of(model)) is not None:
+            write_atomic(run_dir / FILENAME, stats.to_json())
         evaluations = next((h for h in hooks if isinstance(h, PeriodicEval) and h.results), None)
         if evaluations is not None:
             write_atomic(run_dir / "evaluations.csv", evaluations.to_csv())

@@ -53,6 +53,7 @@ import torch as th
 
 from harness.config.experiment import Experiment
 from harness.config.methods import get_method
+from harness.envs.normalize import ObservationStats
 from harness.envs.episodes import SELECTION_SEED_BASE, TRIAL_SEED_BASE, held_out_seeds, run_episodes
 from harness.runfolder.data import training_seconds
 from harness.training.budget import PeriodicEval
@@ -71,7 +72,8 @@ def objective_value(results: list[dict[str, float]], n_evals: int) -> float:
 
 def final_score(model: Any, config: Experiment, episodes: int) -> float:
     """The mean greedy score of ``model`` over ``episodes`` episodes on the selection seeds."""
-    return float(np.mean(run_episodes(model, config, held_out_seeds(episodes, SELECTION_SEED_BASE))))
+    seeds = held_out_seeds(episodes, SELECTION_SEED_BASE)
+    return float(np.mean(run_episodes(model, config, seeds, normalize=ObservationStats.of(model))))
 
 
 def aggregate(values: list[float], how: str) -> float:
