@@ -1,9 +1,11 @@
 """``python -m harness.runs [RUNS_DIR]``: every run folder in one table, from its files alone.
 
-Columns: experiment, seed, status (done, trained (not yet tested), running, killed (status still
-running, its process gone), failed, damaged), training episodes and env steps so far, test mean,
-training wall seconds and the folder. ``--compare A B`` prints two experiments' per-seed test means
-side by side, with the mean difference (B - A) over the seeds both have and its 95% bootstrap CI.
+Columns: experiment, seed, task (the env id), status (done, trained (not yet tested), running, killed
+(status still running, its process gone), failed, damaged), training episodes and env steps so far, test
+mean, solved (the test mean reaches the task's reward_threshold: 475 on CartPole-v1, -100 on
+Acrobot-v1, 200 on LunarLander-v3), training wall seconds and the folder. ``--compare A B`` prints two
+experiments' per-seed test means side by side, with the mean difference (B - A) over the seeds both
+have and its 95% bootstrap CI.
 No torch import: it reads files only.
 """
 

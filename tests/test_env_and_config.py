@@ -115,7 +115,9 @@ def test_override_reaches_the_same_keys():
         ("policy.dueling=true", "policy.dueling is decided by method ddqn .*use method: dueling-ddqn"),
         ("algo.target_mode=online", "algo.target_mode is decided by method ddqn .*use method: dqn"),
         ("nonsense", "expected section.key=value"),
-        ("env.id=Pong-v5", "env.id must be CartPole-v1"),
+        ("env.id=Pong-v5", "'Pong-v5' is not a registered gymnasium environment"),
+        ("env.id=Pendulum-v1", "Box action space and a Box observation space"),
+        ("env.id=Acrobot-v1", "env.terminal_reward is the paper's CartPole reward shaping"),
         ("algo.learning_rate=.inf", "algo.learning_rate must be float | lin_<start>, got inf"),
     ],
 )

@@ -12,7 +12,8 @@ import pytest
 
 from harness.core.stats import bootstrap_band, probability_of_improvement, probability_of_improvement_ci
 from harness.reporting.figures import line_style
-from harness.reporting.report import cpu_text, report
+from harness.reporting.report import report
+from harness.reporting.versions import cpu_text
 
 HEADER = "episode,timesteps,score,reward,loss,accuracy,q_value,epsilon,wall_s\n"
 

@@ -134,7 +134,9 @@ def test_matrix_is_the_grouped_experiments_times_their_seeds(tmp_path):
     jobs = matrix(settings)
     groups = {name: load_experiment(name) for name in list_experiments()}
     grouped = ("paper", "comparison", "zoo", "tuned")
-    state = [n for n, c in groups.items() if c.group in grouped and not c.pixels]
+    state = [
+        n for n, c in groups.items() if c.group in grouped and not c.pixels and c.env.id == "CartPole-v1"
+    ]
     pixel = [n for n, c in groups.items() if c.group in grouped and c.pixels]
     assert sorted(pixel) == ["cnn-dqn", "pixel-ppo"]
     assert {groups[name].group for name in ("cnn-dqn-stack", "cnn-ppo")} == {"extra"}  # --only runs them

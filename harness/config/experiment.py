@@ -15,9 +15,9 @@ from pathlib import Path
 from typing import Any
 
 from harness.config.methods import METHODS, Method, get_method
-from harness.config.schema import check_algo_type, check_algo_value, check_shape
+from harness.config.schema import check_algo_type, check_algo_value, check_env, check_shape
 from harness.core.errors import HarnessError
-from harness.core.tasks import PAPER_TASK, check_task
+from harness.core.tasks import PAPER_TASK
 from harness.core.yamlio import dump_yaml, parse_yaml, read_mapping
 
 EXPERIMENTS_DIR = Path(__file__).resolve().parent.parent / "experiments"
@@ -225,24 +225,6 @@ def _resolve_policy(
         raise HarnessError(f"{source}: policy.ortho_init: true conflicts with policy.init {given['init']}")
     defaults = {k: v for k, v in method.policy_defaults(given, algo, pixels).items() if k in supported}
     return _layered(defaults, _fixed(method, "policy"), given)
-
-
-def check_env(env: Mapping[str, Any], source: str) -> None:
-    """The task is one the harness supports, and CartPole's own parts (the paper's reward shaping,
-    pixels) stay on CartPole; each refusal is one line naming what to change."""
-    found = check_task(env.get("id", PAPER_TASK), source)
-    if found.paper:
-        return
-    if env.get("terminal_reward") is not None:
-        raise HarnessError(
-            f"{source}: env.terminal_reward is the paper's CartPole reward shaping; {found.id} trains on "
-            "its own rewards: set env.terminal_reward: null"
-        )
-    if env.get("observation", "state") != "state":
-        raise HarnessError(
-            f"{source}: env.observation {env['observation']} is CartPole's pixel pipeline; {found.id} "
-            "observes its state: leave env.observation out"
-        )
 
 
 def resolve(raw: Mapping[str, Any], source: str, name: str) -> Experiment:

@@ -16,6 +16,7 @@ from typing import Any, TypeGuard
 
 from harness.config.methods import ACTIVATIONS, EXTRACTORS, INITS, OPTIMIZERS, extractor_arguments
 from harness.core.errors import HarnessError
+from harness.core.tasks import PAPER_TASK, check_task
 
 SECTIONS = (
     "description",
@@ -288,3 +289,21 @@ def check_shape(raw: Mapping[str, Any], source: str) -> None:
     budget = raw["budget"]
     if (budget.get("episodes") is None) == (budget.get("timesteps") is None):
         raise HarnessError(f"{source}: budget needs exactly one of budget.episodes and budget.timesteps")
+
+
+def check_env(env: Mapping[str, Any], source: str) -> None:
+    """The task is one the harness supports, and CartPole's own parts (the paper's reward shaping,
+    pixels) stay on CartPole; each refusal is one line naming what to change."""
+    found = check_task(env.get("id", PAPER_TASK), source)
+    if found.paper:
+        return
+    if env.get("terminal_reward") is not None:
+        raise HarnessError(
+            f"{source}: env.terminal_reward is the paper's CartPole reward shaping; {found.id} trains on "
+            "its own rewards: set env.terminal_reward: null"
+        )
+    if env.get("observation", "state") != "state":
+        raise HarnessError(
+            f"{source}: env.observation {env['observation']} is CartPole's pixel pipeline; {found.id} "
+            "observes its state: leave env.observation out"
+        )

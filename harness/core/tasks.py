@@ -13,9 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import gymnasium as gym
-from gymnasium import spaces
-
 from harness.core.errors import HarnessError
 
 PAPER_TASK = "CartPole-v1"
@@ -63,6 +60,8 @@ def task(env_id: str) -> Task:
 
 
 def _spec(env_id: str, where: str) -> Any:
+    import gymnasium as gym  # here: harness.runs reads run folders without importing gymnasium
+
     try:
         return gym.spec(env_id)
     except gym.error.Error:
@@ -75,6 +74,9 @@ def _spec(env_id: str, where: str) -> Any:
 def check_task(env_id: str, source: str) -> Task:
     """The task of ``env_id`` once its environment is built and its spaces are the ones the harness
     supports (a Discrete action space, a Box observation space); else one line naming what is."""
+    import gymnasium as gym
+    from gymnasium import spaces
+
     if env_id == PAPER_TASK:
         return task(env_id)
     _spec(env_id, f"{source}: env.id")

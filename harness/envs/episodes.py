@@ -15,8 +15,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from custom_policies.speed.greedy import greedy_paths, sure_argmax
 from harness.config.experiment import Experiment
-from harness.envs.cartpole_batch import CartPoleBatch, FramesBatch, serves
 from harness.core.tasks import task
+from harness.envs.cartpole_batch import CartPoleBatch, FramesBatch, serves
 from harness.envs.make import fast_pixels, frame_stack, make_env
 from harness.envs.normalize import ObservationStats
 from harness.envs.pixels import FastPixelObservation
@@ -67,7 +67,9 @@ def greedy_predictor(
     return _predictor(model, lean, scores, device)
 
 
-def _predictor(model: BaseAlgorithm, lean: Any, scores: Any, device: th.device) -> Callable[[np.ndarray], np.ndarray]:
+def _predictor(
+    model: BaseAlgorithm, lean: Any, scores: Any, device: th.device
+) -> Callable[[np.ndarray], np.ndarray]:
     def one(obs: np.ndarray) -> np.ndarray:
         if lean is None:
             return model.predict(obs, deterministic=True)[0]

@@ -49,7 +49,12 @@ class ObservationStats:
 
     def to_json(self) -> str:
         """``normalize.json``'s text (the caller writes it atomically)."""
-        data = {"mean": self.mean.tolist(), "var": self.var.tolist(), "clip": self.clip, "epsilon": self.epsilon}
+        data = {
+            "mean": self.mean.tolist(),
+            "var": self.var.tolist(),
+            "clip": self.clip,
+            "epsilon": self.epsilon,
+        }
         return json.dumps(data, indent=1) + "\n"
 
     @classmethod

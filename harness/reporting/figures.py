@@ -86,10 +86,20 @@ def _plot_band(
     return mean, low, high
 
 
-def learning_curves(found: dict[str, list[RunData]], metric: str, path: Path) -> pd.DataFrame:
+def learning_curves(
+    found: dict[str, list[RunData]],
+    metric: str,
+    path: Path,
+    limits: tuple[float, float] | None = None,
+    solved: float | None = None,
+) -> pd.DataFrame:
     """One panel per experiment: ``metric`` per training episode, mean and 95% bootstrap band over
     seeds clipped to the metric's range; the paper's score as a dashed line on the score figure; for
-    the loss of an on-policy method, its policy and value losses per epoch."""
+    the loss of an on-policy method, its policy and value losses per epoch.
+
+    :param limits: the metric's range, where it is not CartPole's (:data:`RANGES`).
+    :param solved: the task's reward threshold, drawn as a dotted line (another task's score figure).
+    """
     names = list(found)
     style = styles(names)
     columns = min(4, len(names))
@@ -102,7 +112,7 @@ def learning_curves(found: dict[str, list[RunData]], metric: str, path: Path) ->
         on_policy = ("policy_loss", "value_loss") if metric == "loss" else ()
         epochs = {column: _epoch_curves(runs, column) for column in on_policy}
         if curves.notna().sum().sum() > 0:
-            mean, low, high = _plot_band(axis, curves, style[name], RANGES[metric], metric)
+            mean, low, high = _plot_band(axis, curves, style[name], limits or RANGES[metric], metric)
             tables.append(band_rows(name, metric, curves.index, mean, low, high))
         elif any(data is not None for data in epochs.values()):
             xlabel = "epoch (update)"
@@ -119,6 +129,9 @@ def learning_curves(found: dict[str, list[RunData]], metric: str, path: Path) ->
             axis.axhline(paper, color=style[name]["color"], linestyle="--", linewidth=1, label="paper")
             axis.legend(fontsize=7)
             tables.append(band_rows(name, "paper", [np.nan], [paper], [paper], [paper]))
+        if solved is not None:
+            axis.axhline(solved, color="black", linestyle=":", linewidth=1, label=f"solved ({solved:g})")
+            axis.legend(fontsize=7)
         axis.set_title(f"{name} ({len(runs)} seed{'s' if len(runs) > 1 else ''})", fontsize=9)
         if metric == "loss":
             axis.set_yscale("symlog", linthresh=1.0)  # TD losses spike by orders of magnitude
@@ -133,9 +146,13 @@ def learning_curves(found: dict[str, list[RunData]], metric: str, path: Path) ->
     return pd.concat(tables, ignore_index=True) if tables else band_rows("", "", [], [], [], [])
 
 
-def performance_profile(found: dict[str, list[RunData]], path: Path) -> pd.DataFrame:
-    """Fraction of test episodes (all seeds pooled) scoring at least tau, for tau in 0..500."""
-    taus = np.linspace(0, 500, 101)
+def performance_profile(
+    found: dict[str, list[RunData]], path: Path, solved: float | None = None, by_length: bool = True
+) -> pd.DataFrame:
+    """Fraction of test episodes (all seeds pooled) scoring at least tau, for tau in 0..500 on CartPole
+    (``by_length``), else over the range of the scores; the task's threshold ``solved`` dotted."""
+    pooled = np.concatenate([run.test["scores"] for runs in found.values() for run in runs])
+    taus = np.linspace(0, 500, 101) if by_length else np.linspace(pooled.min(), pooled.max(), 101)
     style = styles(list(found))
     figure, axis = plt.subplots(figsize=(8, 5))
     tables = []
@@ -144,6 +161,8 @@ def performance_profile(found: dict[str, list[RunData]], path: Path) -> pd.DataF
         fraction = (scores[:, None] >= taus[None, :]).mean(axis=0)
         axis.plot(taus, fraction, label=f"{name} ({len(runs)})", markevery=10, markersize=4, **style[name])
         tables.append(band_rows(name, "fraction", taus, fraction, fraction, fraction))
+    if solved is not None:
+        axis.axvline(solved, color="black", linestyle=":", linewidth=1, label=f"solved ({solved:g})")
     axis.set_xlabel("test score tau")
     axis.set_ylabel("fraction of test episodes with score >= tau")
     axis.set_title(

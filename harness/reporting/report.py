@@ -5,9 +5,7 @@ The command is ``python -m harness.report``."""
 from __future__ import annotations
 
 import os
-import platform
 import sys
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +14,9 @@ import pandas as pd
 
 from harness.core.errors import HarnessError
 from harness.core.stats import SOLVED, iqm, mean_ci
+from harness.core.tasks import PAPER_TASK, task
+from harness.reporting.tasks import task_markdown
+from harness.reporting.versions import versions_text
 from harness.runfolder.data import DamagedRun, RunData, finished_runs, read_test, test_episodes_text
 from harness.runfolder.status import RUNS_DIR, write_atomic
 
@@ -23,6 +24,7 @@ RESULTS_DIR = Path("results")
 CURVES = ("loss", "score", "q_value", "reward", "accuracy")  # the paper's figures 2-11
 SUMMARY_COLUMNS = (
     "experiment",
+    "task",
     "method",
     "paper_score",
     "seeds",
@@ -36,6 +38,8 @@ SUMMARY_COLUMNS = (
     "timesteps_to_500",
     "wall_s_to_500",
     "reached_500",
+    "threshold",
+    "solved",
     "wall_s",
 )
 
@@ -55,12 +59,15 @@ def _final_walls(runs: list[RunData]) -> list[float]:
 
 
 def summarise(name: str, runs: list[RunData]) -> dict[str, Any]:
-    """One summary row: test means over seeds with their CI and IQM, time to the first 500."""
+    """One summary row: test means over seeds with their CI and IQM, seeds that solve the task (the
+    spec's reward_threshold), and on CartPole the seeds at 500 and the time to the first 500."""
     scores = np.array([run.test["mean"] for run in runs], dtype=float)
     low, high = mean_ci(scores)
-    reached = [hit for run in runs if (hit := first_500(run.episodes))]
+    found = task(runs[0].env_id)
+    reached = [hit for run in runs if (hit := first_500(run.episodes))] if found.paper else []
     return {
         "experiment": name,
+        "task": found.id,
         "method": runs[0].method,
         "paper_score": runs[0].paper_score,
         "seeds": len(runs),
@@ -69,11 +76,13 @@ def summarise(name: str, runs: list[RunData]) -> dict[str, Any]:
         "ci_high": high,
         "iqm": iqm(scores),
         "per_seed": " ".join(f"{s:.1f}" for s in scores),
-        "frac_500": float(np.mean(scores >= 500)),
+        "frac_500": float(np.mean(scores >= 500)) if found.paper else None,
         "episodes_to_500": float(np.mean([hit[0] for hit in reached])) if reached else None,
         "timesteps_to_500": float(np.mean([hit[1] for hit in reached])) if reached else None,
         "wall_s_to_500": float(np.mean([hit[2] for hit in reached])) if reached else None,
-        "reached_500": len(reached),
+        "reached_500": len(reached) if found.paper else None,
+        "threshold": found.threshold,
+        "solved": None if found.threshold is None else int(sum(found.solved(s) for s in scores)),
         "wall_s": float(np.mean(_final_walls(runs))),
     }
 
@@ -163,46 +172,6 @@ def renderers_markdown(found: dict[str, list[RunData]]) -> list[str]:
     ]
 
 
-PACKAGES = (
-    "cartpole-harness",
-    "torch",
-    "stable_baselines3",
-    "sb3_contrib",
-    "gymnasium",
-    "numpy",
-    "pandas",
-    "scipy",
-    "optuna",
-    "matplotlib",
-)
-
-
-def cpu_text(cpuinfo: Path = Path("/proc/cpuinfo")) -> str:
-    """The processor's model and vendor (Linux's ``cpuinfo``; elsewhere ``platform.processor()``).
-
-    Results depend on it: torch's CPU kernels sum in an order that depends on the processor, so
-    the same code, packages and seeds give other episodes on an AMD EPYC than on Intel machines.
-    """
-    try:
-        fields = dict(line.split(":", 1) for line in cpuinfo.read_text().splitlines() if ":" in line)
-    except OSError:
-        return platform.processor() or "unknown"
-    fields = {key.strip(): value.strip() for key, value in fields.items()}
-    model, vendor = fields.get("model name", platform.processor() or "unknown"), fields.get("vendor_id")
-    return f"{model} ({vendor})" if vendor else model
-
-
-def versions_text() -> str:
-    """Python, the platform, the CPU and the installed versions of the packages the results depend on."""
-    lines = [f"python {platform.python_version()}", f"platform {platform.platform()}", f"cpu {cpu_text()}"]
-    for name in PACKAGES:
-        try:
-            lines.append(f"{name} {metadata.version(name)}")
-        except metadata.PackageNotFoundError:
-            lines.append(f"{name} not installed")
-    return "\n".join(lines) + "\n"
-
-
 def _fmt(value: Any, digits: int = 1) -> str:
     if value is None or (isinstance(value, float) and np.isnan(value)):
         return "-"
@@ -260,10 +229,26 @@ def write_figures(found: dict[str, list[RunData]], figures: Path) -> list[tuple[
 def results_markdown(
     summary: pd.DataFrame, found: dict[str, list[RunData]], results_dir: Path, figures: list[tuple[str, str]]
 ) -> str:
+    """RESULTS.md: the CartPole rows (the paper's table, the tuned rows, the pixel runs, the figures),
+    then a section per other task (harness.reporting.tasks)."""
+    paper = summary[summary["task"] == PAPER_TASK]
+    lines = ["# Results", ""]
+    if not paper.empty:
+        lines += _cartpole_markdown(paper, {n: found[n] for n in paper["experiment"]}, results_dir, figures)
+    for env_id in dict.fromkeys(summary["task"]):
+        if env_id != PAPER_TASK:
+            rows = summary[summary["task"] == env_id]
+            names = {n: found[n] for n in rows["experiment"]}
+            lines += task_markdown(env_id, names, rows, results_dir / "figures")
+    lines += ["Package versions and the CPU of this report's environment: [versions.txt](versions.txt).", ""]
+    return "\n".join(lines)
+
+
+def _cartpole_markdown(
+    summary: pd.DataFrame, found: dict[str, list[RunData]], results_dir: Path, figures: list[tuple[str, str]]
+) -> list[str]:
     episodes, seeds = _counts(found)
     lines = [
-        "# Results",
-        "",
         f"Test score: mean over seeds of each run's {episodes} greedy test episodes ({seeds} seeds an "
         "experiment, as the run folders hold); CI: 95% percentile bootstrap over seeds; IQM: interquartile "
         "mean over seeds. To 500: the first training episode scoring 500 (mean over the seeds that "
@@ -293,8 +278,7 @@ def results_markdown(
             f"{caption} Data: [figures/{name[:-4]}.csv](figures/{name[:-4]}.csv).",
             "",
         ]
-    lines += ["Package versions and the CPU of this report's environment: [versions.txt](versions.txt).", ""]
-    return "\n".join(lines)
+    return lines
 
 
 def report(runs_dir: Path = RUNS_DIR, results_dir: Path = RESULTS_DIR, warn: bool = True) -> pd.DataFrame:
@@ -315,11 +299,15 @@ def report(runs_dir: Path = RUNS_DIR, results_dir: Path = RESULTS_DIR, warn: boo
             )
         raise HarnessError(f"{runs_dir} holds no finished, tested runs; run make reproduce first")
     summary = pd.DataFrame([summarise(name, runs) for name, runs in found.items()], columns=SUMMARY_COLUMNS)
-    # The paper's experiments first, then the rest; the rows' order does not depend on the folders'.
+    # CartPole first, then the other tasks; on each the paper's experiments first, then the rest; the
+    # rows' order does not depend on the folders'.
+    summary["_task"] = summary["task"] != PAPER_TASK
     summary["_paper"] = summary["paper_score"].isna()
-    summary = summary.sort_values(["_paper", "experiment"]).drop(columns="_paper").reset_index(drop=True)
+    order = ["_task", "task", "_paper", "experiment"]
+    summary = summary.sort_values(order).drop(columns=["_task", "_paper"]).reset_index(drop=True)
     found = {name: found[name] for name in summary["experiment"]}  # figure panels in the table's order
-    figures = write_figures(found, results_dir / "figures")
+    cartpole = {name: runs for name, runs in found.items() if runs[0].env_id == PAPER_TASK}
+    figures = write_figures(cartpole, results_dir / "figures") if cartpole else []
     write_atomic(results_dir / "summary.csv", summary.to_csv(index=False))
     write_atomic(results_dir / "versions.txt", versions_text())
     write_atomic(results_dir / "RESULTS.md", results_markdown(summary, found, results_dir, figures))

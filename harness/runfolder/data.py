@@ -15,6 +15,7 @@ from typing import Any
 import pandas as pd
 
 from harness.core.errors import HarnessError
+from harness.core.tasks import PAPER_TASK
 from harness.core.yamlio import read_mapping
 from harness.runfolder.status import is_finished
 
@@ -39,6 +40,11 @@ class RunData:
     @property
     def paper_score(self) -> float | None:
         return self.config.get("paper_score")
+
+    @property
+    def env_id(self) -> str:
+        """The task it ran on (config.yaml's env.id; older run folders: CartPole-v1)."""
+        return str((self.config.get("env") or {}).get("id", PAPER_TASK))
 
 
 class DamagedRun(Exception):

@@ -11,11 +11,24 @@ import numpy as np
 import pandas as pd
 
 from harness.core.errors import HarnessError
-from harness.core.stats import mean_ci
+from harness.core.stats import SOLVED, mean_ci
+from harness.core.tasks import PAPER_TASK, task
+from harness.core.yamlio import read_mapping
 from harness.runfolder.data import DamagedRun, last_episode, read_test, run_folders
 from harness.runfolder.status import read_status, running_elsewhere
 
-COLUMNS = ("experiment", "seed", "status", "episodes", "timesteps", "test_mean", "wall_s", "run_dir")
+COLUMNS = (
+    "experiment",
+    "seed",
+    "task",
+    "status",
+    "episodes",
+    "timesteps",
+    "test_mean",
+    "solved",
+    "wall_s",
+    "run_dir",
+)
 STATUSES = ("done", "trained", "running", "killed", "failed", "damaged")
 
 
@@ -30,6 +43,8 @@ class RunRow:
     wall_s: float | None
     run_dir: Path
     detail: str = ""
+    task: str | None = None  # the env id its config.yaml names
+    solved: bool | None = None  # test mean >= the task's reward_threshold (None: untested, or none)
 
 
 def run_row(run_dir: Path) -> RunRow:
@@ -37,10 +52,13 @@ def run_row(run_dir: Path) -> RunRow:
     experiment, seed = run_dir.parent.name, int(run_dir.name.removeprefix("seed-"))
     state = read_status(run_dir) or "damaged"
     detail = ""
+    threshold = None
     try:
         last = last_episode(run_dir)
         test_path = run_dir / "test.json"
-        test_mean = float(read_test(test_path)["mean"]) if test_path.is_file() else None
+        test = read_test(test_path) if test_path.is_file() else None
+        test_mean = None if test is None else float(test["mean"])
+        threshold = None if test is None else test.get("threshold", _older(run_dir))
     except DamagedRun as error:  # the report's rule for a damaged test.json
         last, test_mean, state, detail = None, None, "damaged", str(error)
     except (ValueError, UnicodeDecodeError) as error:  # episodes.csv that is not text
@@ -51,6 +69,7 @@ def run_row(run_dir: Path) -> RunRow:
         state = "killed"
     elif state == "failed":
         detail = (run_dir / "status").read_text().strip().removeprefix("failed:").strip()
+    solved = None if test_mean is None or threshold is None else test_mean >= threshold
     return RunRow(
         experiment,
         seed,
@@ -61,7 +80,29 @@ def run_row(run_dir: Path) -> RunRow:
         float(last["wall_s"]) if last else None,
         run_dir,
         detail,
+        _task(run_dir),
+        solved,
     )
+
+
+def _older(run_dir: Path) -> float | None:
+    """The threshold of a test.json without a ``threshold`` key: CartPole's constant (no gymnasium
+    import), else the registered spec's; None for an id this gymnasium does not register."""
+    env_id = _task(run_dir)
+    if env_id in (None, PAPER_TASK):
+        return SOLVED if env_id else None
+    try:
+        return task(env_id).threshold
+    except HarnessError:
+        return None
+
+
+def _task(run_dir: Path) -> str | None:
+    """The env id of a run folder's config.yaml (older ones: CartPole-v1); None if it is unreadable."""
+    try:
+        return str((read_mapping(run_dir / "config.yaml").get("env") or {}).get("id", PAPER_TASK))
+    except (HarnessError, OSError):
+        return None
 
 
 def table(runs_dir: Path, experiment: str | None = None, status: str | None = None) -> pd.DataFrame:

@@ -104,7 +104,7 @@ class PeriodicEval(BaseCallback):
         self.eval_seconds = 0.0
         self._next = self.every
 
-    def play(self, first: int, episodes: int) -> list[int]:
+    def play(self, first: int, episodes: int) -> list[int] | list[float]:
         """Greedy scores of evaluation episodes ``first`` to ``first + episodes`` (their seeds are the
         same at every evaluation), timed as evaluation."""
         begin = time.perf_counter()

@@ -69,7 +69,8 @@ def evaluate(
     seeds = held_out_seeds(episodes)
     normalize = ObservationStats.read(run_dir) if config.env.normalize else None
     scores = run_episodes(model, config, seeds, run_dir / "videos" if video else None, normalize=normalize)
-    kind = int if task(config.env.id).paper else float  # CartPole's scores are lengths
+    found = task(config.env.id)
+    kind = int if found.paper else float  # CartPole's scores are lengths
     result = {
         "mean": float(np.mean(scores)),
         "std": float(np.std(scores)),
@@ -79,6 +80,7 @@ def evaluate(
         "episodes": episodes,
         "seeds": seeds,
         "paper_score": config.paper_score,
+        "threshold": found.threshold,  # the spec's reward_threshold: a mean at least this solves the task
         **({"renderer": config.env.renderer} if config.pixels else {}),
     }
     write_atomic(test_path(run_dir, renderer), json.dumps(result, indent=1) + "\n")

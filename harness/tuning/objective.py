@@ -53,8 +53,8 @@ import torch as th
 
 from harness.config.experiment import Experiment
 from harness.config.methods import get_method
-from harness.envs.normalize import ObservationStats
 from harness.envs.episodes import SELECTION_SEED_BASE, TRIAL_SEED_BASE, held_out_seeds, run_episodes
+from harness.envs.normalize import ObservationStats
 from harness.runfolder.data import training_seconds
 from harness.training.budget import PeriodicEval
 from harness.training.callbacks import state_values
