@@ -1,12 +1,13 @@
 # The verbs users type. Each one creates .venv on first use: torch's CPU build first, then the exact
 # versions in requirements.lock (LOCK= resolves afresh from pyproject.toml), then the package with
-# its dev and cluster extras (Ray, for the cluster tests; the harness itself runs without it).
+# its dev, cluster and box2d extras (Ray, for the cluster tests, which the harness runs without;
+# box2d, for LunarLander-v3's rows).
 VENV ?= .venv
 PY := $(VENV)/bin/python
 TORCH ?= torch==2.13.0
 LOCK ?= requirements.lock
 HOST ?= 127.0.0.1
-EXTRAS ?= dev,cluster
+EXTRAS ?= dev,cluster,box2d
 INSTALL_LOCKED = $(PY) -m pip install -q -r $(LOCK) && $(PY) -m pip install -q --no-deps -e ".[$(EXTRAS)]"
 INSTALL_FREE = $(PY) -m pip install -q -e ".[$(EXTRAS)]"
 export SDL_VIDEODRIVER ?= dummy

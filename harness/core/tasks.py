@@ -42,8 +42,7 @@ class Task:
 
     @property
     def short(self) -> str:
-        """The ``--task`` name where the task has one, else the id."""
-        return next((short for short, env_id in TASKS.items() if env_id == self.id), self.id)
+        return short_name(self.id)
 
     @property
     def score_unit(self) -> str:
@@ -51,6 +50,11 @@ class Task:
 
     def solved(self, score: float) -> bool:
         return self.threshold is not None and score >= self.threshold
+
+
+def short_name(env_id: str) -> str:
+    """The ``--task`` name of an env id where it has one, else the id itself."""
+    return next((short for short, known in TASKS.items() if known == env_id), env_id)
 
 
 def task(env_id: str) -> Task:

@@ -14,7 +14,7 @@ import pandas as pd
 
 from harness.core.errors import HarnessError
 from harness.core.stats import SOLVED, iqm, mean_ci
-from harness.core.tasks import PAPER_TASK, task
+from harness.core.tasks import PAPER_TASK
 from harness.reporting.tasks import task_markdown
 from harness.reporting.versions import versions_text
 from harness.runfolder.data import DamagedRun, RunData, finished_runs, read_test, test_episodes_text
@@ -63,11 +63,11 @@ def summarise(name: str, runs: list[RunData]) -> dict[str, Any]:
     spec's reward_threshold), and on CartPole the seeds at 500 and the time to the first 500."""
     scores = np.array([run.test["mean"] for run in runs], dtype=float)
     low, high = mean_ci(scores)
-    found = task(runs[0].env_id)
-    reached = [hit for run in runs if (hit := first_500(run.episodes))] if found.paper else []
+    paper, threshold = runs[0].env_id == PAPER_TASK, runs[0].threshold
+    reached = [hit for run in runs if (hit := first_500(run.episodes))] if paper else []
     return {
         "experiment": name,
-        "task": found.id,
+        "task": runs[0].env_id,
         "method": runs[0].method,
         "paper_score": runs[0].paper_score,
         "seeds": len(runs),
@@ -76,13 +76,13 @@ def summarise(name: str, runs: list[RunData]) -> dict[str, Any]:
         "ci_high": high,
         "iqm": iqm(scores),
         "per_seed": " ".join(f"{s:.1f}" for s in scores),
-        "frac_500": float(np.mean(scores >= 500)) if found.paper else None,
+        "frac_500": float(np.mean(scores >= 500)) if paper else None,
         "episodes_to_500": float(np.mean([hit[0] for hit in reached])) if reached else None,
         "timesteps_to_500": float(np.mean([hit[1] for hit in reached])) if reached else None,
         "wall_s_to_500": float(np.mean([hit[2] for hit in reached])) if reached else None,
-        "reached_500": len(reached) if found.paper else None,
-        "threshold": found.threshold,
-        "solved": None if found.threshold is None else int(sum(found.solved(s) for s in scores)),
+        "reached_500": len(reached) if paper else None,
+        "threshold": threshold,
+        "solved": None if threshold is None else int(np.sum(scores >= threshold)),
         "wall_s": float(np.mean(_final_walls(runs))),
     }
 

@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from harness.core.stats import mean_ci, probability_of_improvement, probability_of_improvement_ci
-from harness.core.tasks import task
+from harness.core.tasks import short_name
 from harness.runfolder.data import RunData
 from harness.runfolder.status import write_atomic
 
@@ -50,7 +50,7 @@ def _fmt(value: float | None) -> str:
 def rows_table(env_id: str, found: dict[str, list[RunData]], summary: pd.DataFrame) -> list[str]:
     """Every row of the task: mean [CI], IQM, seeds solved, per-seed, the zoo's published score and how
     many seeds reach it within its stated spread (a test mean >= published mean - std), wall."""
-    threshold = task(env_id).threshold
+    threshold = next(iter(found.values()))[0].threshold
     lines = [
         "| experiment | group | ours (mean) [95% CI] | IQM | seeds solved | per-seed | rl-zoo3 published "
         "| seeds within its spread | wall s/run |",
@@ -99,7 +99,7 @@ def task_figures(env_id: str, found: dict[str, list[RunData]], folder: Path) -> 
     """The task's training-return curves and performance profile, the solved line drawn; (file, caption)."""
     from harness.reporting.figures import learning_curves, performance_profile  # matplotlib when reporting
 
-    threshold = task(env_id).threshold
+    threshold = next(iter(found.values()))[0].threshold
     folder.mkdir(parents=True, exist_ok=True)
     curves = learning_curves(found, "score", folder / "score.png", (-np.inf, np.inf), threshold)
     write_atomic(folder / "score.csv", curves.to_csv(index=False))
@@ -121,9 +121,8 @@ def task_markdown(
     env_id: str, found: dict[str, list[RunData]], summary: pd.DataFrame, figures: Path
 ) -> list[str]:
     """The section of RESULTS.md for ``env_id`` (figures written under ``figures``/TASK/)."""
-    found_task = task(env_id)
-    short = found_task.short
-    threshold = "no reward_threshold" if found_task.threshold is None else f"{found_task.threshold:g}"
+    short, solved = short_name(env_id), next(iter(found.values()))[0].threshold
+    threshold = "no reward_threshold" if solved is None else f"{solved:g}"
     lines = [
         f"## {env_id}",
         "",

@@ -15,7 +15,8 @@ from typing import Any
 import pandas as pd
 
 from harness.core.errors import HarnessError
-from harness.core.tasks import PAPER_TASK
+from harness.core.stats import SOLVED
+from harness.core.tasks import PAPER_TASK, task
 from harness.core.yamlio import read_mapping
 from harness.runfolder.status import is_finished
 
@@ -45,6 +46,24 @@ class RunData:
     def env_id(self) -> str:
         """The task it ran on (config.yaml's env.id; older run folders: CartPole-v1)."""
         return str((self.config.get("env") or {}).get("id", PAPER_TASK))
+
+    @property
+    def threshold(self) -> float | None:
+        return threshold(self.test, self.env_id)
+
+
+def threshold(test: dict[str, Any], env_id: str | None) -> float | None:
+    """The reward threshold a test mean solves: test.json's ``threshold``; for a test.json written
+    before it had one, CartPole's constant, else the registered spec's (gymnasium imported only then);
+    None for a task without one or an id this gymnasium does not register."""
+    if "threshold" in test:
+        return test["threshold"]
+    if env_id in (None, PAPER_TASK):
+        return SOLVED if env_id else None
+    try:
+        return task(env_id).threshold
+    except HarnessError:
+        return None
 
 
 class DamagedRun(Exception):

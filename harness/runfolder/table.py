@@ -11,10 +11,11 @@ import numpy as np
 import pandas as pd
 
 from harness.core.errors import HarnessError
-from harness.core.stats import SOLVED, mean_ci
-from harness.core.tasks import PAPER_TASK, task
+from harness.core.stats import mean_ci
+from harness.core.tasks import PAPER_TASK
 from harness.core.yamlio import read_mapping
 from harness.runfolder.data import DamagedRun, last_episode, read_test, run_folders
+from harness.runfolder.data import threshold as data_threshold
 from harness.runfolder.status import read_status, running_elsewhere
 
 COLUMNS = (
@@ -58,7 +59,7 @@ def run_row(run_dir: Path) -> RunRow:
         test_path = run_dir / "test.json"
         test = read_test(test_path) if test_path.is_file() else None
         test_mean = None if test is None else float(test["mean"])
-        threshold = None if test is None else test.get("threshold", _older(run_dir))
+        threshold = None if test is None else data_threshold(test, _task(run_dir))
     except DamagedRun as error:  # the report's rule for a damaged test.json
         last, test_mean, state, detail = None, None, "damaged", str(error)
     except (ValueError, UnicodeDecodeError) as error:  # episodes.csv that is not text
@@ -83,18 +84,6 @@ def run_row(run_dir: Path) -> RunRow:
         _task(run_dir),
         solved,
     )
-
-
-def _older(run_dir: Path) -> float | None:
-    """The threshold of a test.json without a ``threshold`` key: CartPole's constant (no gymnasium
-    import), else the registered spec's; None for an id this gymnasium does not register."""
-    env_id = _task(run_dir)
-    if env_id in (None, PAPER_TASK):
-        return SOLVED if env_id else None
-    try:
-        return task(env_id).threshold
-    except HarnessError:
-        return None
 
 
 def _task(run_dir: Path) -> str | None:
