@@ -13,6 +13,7 @@ from __future__ import annotations
 import sys
 
 from harness.core.cli import ArgumentParser, exit_status, run_cli, stop_on_sigterm
+from harness.core.tasks import TASKS
 from harness.tuning.study import STUDIES_DIR
 from harness.tuning.tune import PRUNERS, TuneSettings, run_study
 
@@ -72,6 +73,13 @@ def parser() -> ArgumentParser:
         choices=tuple(PRUNERS),
         default="median",
         help="; ".join(f"{name}: {what}" for name, what in PRUNERS.items()),
+    )
+    parser.add_argument(
+        "--task",
+        default="cartpole",
+        choices=tuple(TASKS),
+        help="tune on this task: cartpole (default) reads studies/METHOD.yaml, acrobot or lunarlander "
+        "studies/TASK/METHOD.yaml (study name METHOD-TASK)",
     )
     parser.add_argument("--no-progress", dest="progress", action="store_false", help="hide the progress bar")
     parser.add_argument(

@@ -28,6 +28,8 @@ from harness.runfolder.table import table
 from harness.training.build import build_model
 from harness.training.evaluate import evaluate
 from harness.training.train import train
+from harness.tuning.study import studies_dir
+from harness.tuning.tune import TuneSettings, run_study
 from tests.test_figures import write_run
 
 ROWS = ("dqn-zoo", "qrdqn-zoo", "ppo-zoo", "dqn-v2", "ddqn-v2", "dueling-v2", "ppo")
@@ -169,3 +171,28 @@ def test_the_report_has_a_section_per_task_with_the_paper_question(tmp_path):
     curves = pd.read_csv(tmp_path / "results" / "figures" / "acrobot" / "score.csv")
     assert curves["mean"].min() == -500.0  # returns, not clipped to CartPole's [0, 500]
     assert json.loads((runs / "dqn-v2" / "seed-0" / "test.json").read_text())["mean"] == 300.0
+
+
+@pytest.mark.slow
+def test_a_study_tunes_on_acrobot_and_validates_against_its_threshold(tmp_path, monkeypatch):
+    """``harness.tune ddqn --task acrobot``'s pipeline on a shrunk copy of studies/acrobot/ddqn.yaml:
+    trials on Acrobot-v1, the study named ddqn-acrobot, validation counting seeds at -100."""
+    monkeypatch.chdir(tmp_path)
+    text = (studies_dir("acrobot") / "ddqn.yaml").read_text()
+    for old, new in (
+        ("timesteps: 30000", "timesteps: 600"),
+        ("eval_every: 3000", "eval_every: 300"),
+        ("eval_episodes: 5", "eval_episodes: 1"),
+        ("seeds: 3", "seeds: 1"),
+        ("final_episodes: 50", "final_episodes: 2"),
+        ("test: {batch: 10}", "test: {batch: 10, episodes: 3}"),
+    ):
+        assert old in text
+        text = text.replace(old, new)
+    (tmp_path / "ddqn.yaml").write_text(text)
+    outcome = run_study(TuneSettings("ddqn.yaml", trials=1, progress=False, validate=1, task="acrobot"))
+    assert outcome.finished == 1 and outcome.validated is not None
+    folder = tmp_path / "runs" / "studies" / "ddqn-acrobot"
+    assert "seeds >= -100 |" in (folder / "validation.md").read_text()
+    assert load_experiment(str(folder / "best.yaml")).env.id == "Acrobot-v1"
+    assert outcome.validated["solved"] == sum(score >= -100 for score in outcome.validated["scores"])

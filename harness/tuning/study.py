@@ -83,9 +83,15 @@ def _check_param(source: str, name: str, spec: Any) -> None:
         raise HarnessError(f"{where}: unknown field {sorted(unknown)[0]!r}")
 
 
-def load_study(method: str) -> StudyDef:
-    """Parse and check ``studies/METHOD.yaml`` (or a study YAML's path); errors name the file and key."""
-    path = find_yaml(method, STUDIES_DIR, "study")
+def studies_dir(task: str = "cartpole") -> Path:
+    """Where a task's study files are: studies/ for CartPole (the paper's), studies/TASK/ for another."""
+    return STUDIES_DIR if task == "cartpole" else STUDIES_DIR / task
+
+
+def load_study(method: str, task: str = "cartpole") -> StudyDef:
+    """Parse and check ``studies/METHOD.yaml`` (``studies/TASK/METHOD.yaml`` for another task than
+    CartPole, or a study YAML's path); errors name the file and key."""
+    path = find_yaml(method, studies_dir(task), "study" if task == "cartpole" else f"{task} study")
     source = str(path)
     data = read_mapping(path)
     allowed = {"method", "base", "zoo", "trial", "space", "pruner", "enqueue"}

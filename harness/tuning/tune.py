@@ -53,6 +53,7 @@ class TuneSettings:
     progress: bool = True
     ray: str | None = None  # a Ray cluster address: the --jobs workers run as tasks there
     enqueue: tuple[str, ...] = ()  # experiments whose (provenance) params are tried first
+    task: str = "cartpole"  # whose study files: studies/ (CartPole) or studies/TASK/
 
     def __post_init__(self) -> None:
         if (
@@ -66,7 +67,9 @@ class TuneSettings:
 
     @property
     def name(self) -> str:
-        return self.study_name or Path(self.method).stem
+        """The study name: ``--study-name``, else the study file's stem (with ``-TASK`` off CartPole)."""
+        stem = Path(self.method).stem
+        return self.study_name or (stem if self.task == "cartpole" else f"{stem}-{self.task}")
 
     @property
     def seed(self) -> int:
@@ -165,7 +168,7 @@ def worker(settings: TuneSettings, index: int) -> None:
     """One optimisation loop against the shared storage (a process of its own when --jobs > 1)."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     logging.getLogger("optuna.study._optimize").addFilter(_INTERRUPTED_TRIAL_LINE)
-    study_def = load_study(settings.method)
+    study_def = load_study(settings.method, settings.task)
     pruner = make_pruner(settings.pruner, study_def.pruner)
     study = optuna.create_study(
         study_name=settings.name,
@@ -235,7 +238,7 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
     import torch
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study_def = load_study(settings.method)
+    study_def = load_study(settings.method, settings.task)
     # the study file's known good configurations, then --enqueue's; checked before any write
     queued = [enqueued_params(study_def, name) for name in (*study_def.enqueue, *settings.enqueue)]
     if settings.ray is not None:

@@ -42,6 +42,7 @@ class Candidate:
     value: float
     scores: tuple[float, ...]
     walls: tuple[float, ...] = ()
+    threshold: float = SOLVED  # the task's: a test mean at least this solves it (test.json's)
 
     @property
     def wall(self) -> float:
@@ -58,7 +59,7 @@ class Candidate:
 
     @property
     def solved(self) -> int:
-        return sum(score >= SOLVED for score in self.scores)
+        return sum(score >= self.threshold for score in self.scores)
 
 
 def run_folder(folder: Path, trial: int, seed: int) -> Path:
@@ -133,10 +134,17 @@ def validate_top_trials(
                 training_seconds(run_folder(folder, trial.number, seed)) or float("inf")
                 for seed in VALIDATION_SEEDS
             ),
+            _threshold(run_folder(folder, trial.number, VALIDATION_SEEDS[0])),
         )
         for trial in trials
     ]
     return write_validation(study, study_def, study_dir, candidates)
+
+
+def _threshold(run_dir: Path) -> float:
+    """The solved threshold a validation run's test.json records (CartPole's when it has none)."""
+    found = read_test(run_dir / "test.json").get("threshold")
+    return SOLVED if found is None else float(found)
 
 
 def write_validation(
@@ -148,7 +156,7 @@ def write_validation(
     lines = [",".join(["trial", "value", *seeds, "mean", "worst", "solved", "median_wall_s"])]
     table = [
         f"| trial | study value | test mean per validation seed ({', '.join(map(str, VALIDATION_SEEDS))}) "
-        f"| mean | worst | seeds >= {SOLVED:g} | median training s |",
+        f"| mean | worst | seeds >= {candidates[0].threshold:g} | median training s |",
         "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     best = choose(candidates, study_def.wall_limit)
