@@ -7,8 +7,12 @@ import optuna
 import pytest
 from optuna.trial import TrialState, create_trial
 
+from harness.core.errors import HarnessError
+from harness.tuning.objective import run_trial, trial_seeds
 from harness.tuning.pruning import PeerMedianPruner
-from harness.tuning.tune import make_pruner
+from harness.tuning.study import load_study
+from harness.tuning.tune import TuneSettings, make_pruner, run_study
+from tests.test_tune import DATA
 
 
 def _completed(study: optuna.Study, values: dict[int, float]) -> None:
@@ -86,3 +90,38 @@ def test_the_cli_names_pick_the_pruner_with_the_study_files_options():
     optunas = make_pruner("completed-median", {})
     assert type(optunas) is optuna.pruners.MedianPruner
     assert isinstance(make_pruner("none", {}), optuna.pruners.NopPruner)
+
+
+def test_the_wilcoxon_rule_stops_a_trial_after_a_seed_whose_episodes_are_worse(tmp_path):
+    """A real trial (tiny CartPole budget, scores far below 500) against a completed best trial whose
+    first seed scored 500 on each of the 20 selection episodes: pruned after its first of two seeds,
+    its episodes reported at steps 0-19."""
+    text = (
+        (DATA / "tiny-study.yaml")
+        .read_text()
+        .replace(
+            "  eval_episodes: 2\n",
+            "  eval_episodes: 2\n  objective: final\n  final_episodes: 20\n  seeds: 2\n",
+        )
+    )
+    (tmp_path / "study.yaml").write_text(text)
+    study_def = load_study(str(tmp_path / "study.yaml"))
+    study = optuna.create_study(direction="maximize", pruner=make_pruner("wilcoxon", {}))
+    best = {step: 500.0 for step in range(40)}
+    study.add_trial(create_trial(value=500.0, intermediate_values=best, params={}, distributions={}))
+    trial = study.ask()
+    with pytest.raises(optuna.TrialPruned, match="pruned by the Wilcoxon rule after seed 1 of 2"):
+        run_trial(study_def, trial, tmp_path / "trials", trial_seeds(2), episodes=True)
+    frozen = study.trials[trial.number]
+    assert sorted(frozen.intermediate_values) == list(range(20))  # one seed's episodes, then the stop
+    assert max(frozen.intermediate_values.values()) < 500
+    assert not (tmp_path / "trials" / f"trial-{trial.number}" / f"seed-{trial_seeds(2)[1]}").exists()
+    assert isinstance(make_pruner("wilcoxon", {"n_startup_trials": 5}), optuna.pruners.WilcoxonPruner)
+
+
+def test_the_wilcoxon_rule_needs_the_final_objective(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(
+        HarnessError, match="--pruner wilcoxon pairs final episodes; it needs trial.objective"
+    ):
+        run_study(TuneSettings(str(DATA / "tiny-study.yaml"), trials=1, pruner="wilcoxon", progress=False))

@@ -70,10 +70,15 @@ def objective_value(results: list[dict[str, float]], n_evals: int) -> float:
     return sum(means + [means[-1]] * (n_evals - len(means))) / n_evals
 
 
+def final_scores(model: Any, config: Experiment, episodes: int) -> list[float]:
+    """The greedy scores of ``model`` on ``episodes`` selection seeds (the same seeds in every trial)."""
+    seeds = held_out_seeds(episodes, SELECTION_SEED_BASE)
+    return [float(s) for s in run_episodes(model, config, seeds, normalize=ObservationStats.of(model))]
+
+
 def final_score(model: Any, config: Experiment, episodes: int) -> float:
     """The mean greedy score of ``model`` over ``episodes`` episodes on the selection seeds."""
-    seeds = held_out_seeds(episodes, SELECTION_SEED_BASE)
-    return float(np.mean(run_episodes(model, config, seeds, normalize=ObservationStats.of(model))))
+    return float(np.mean(final_scores(model, config, episodes)))
 
 
 def aggregate(values: list[float], how: str) -> float:
@@ -124,6 +129,8 @@ class TrialGuard:
     :param config: the trial's experiment, for the value bound (:func:`value_bound`); None: no bound.
         A Q-learner whose estimates grow without limit (finite, so the NaN check passes) still scores
         about 9 an episode and would otherwise burn its whole budget on every seed.
+    :param report: report the evaluations to the pruner (False under the Wilcoxon pruner, whose steps
+        are the selection episodes: :func:`run_trial`).
     """
 
     def __init__(
@@ -133,8 +140,10 @@ class TrialGuard:
         seed_index: int,
         study: StudyDef,
         config: Experiment | None = None,
+        report: bool = True,
     ) -> None:
         self.trial, self.finished, self.study, self.config = trial, list(finished), study, config
+        self.report = report
         self.offset = seed_index * study.n_evals
         self.means: list[float] = []
         self.reason: str | None = None
@@ -153,7 +162,7 @@ class TrialGuard:
                 return False
         self.means.append(result["mean"])
         step = len(self.means)
-        if step > self.study.n_evals:
+        if step > self.study.n_evals or not self.report:
             return True  # the final evaluation after the schedule: no report
         running = sum(self.means) / step
         self.trial.report(aggregate([*self.finished, running], self.study.aggregate), self.offset + step)
@@ -163,18 +172,25 @@ class TrialGuard:
         return True
 
 
-def run_trial(study: StudyDef, trial: optuna.Trial, trials_dir: Path, seeds: list[int]) -> float:
+def run_trial(
+    study: StudyDef, trial: optuna.Trial, trials_dir: Path, seeds: list[int], episodes: bool = False
+) -> float:
     """Train the trial's config on each seed with periodic evaluations; the seeds' aggregate.
 
     Each seed's value goes into the trial's user attribute ``seed_values`` as soon as it is known
     (trials.csv has it as a column); pruning acts on every seed (:class:`TrialGuard`).
+
+    :param episodes: report each seed's selection episodes instead (``objective: final``): episode k of
+        seed i at step i * final_episodes + k, the same reset seed in every trial, so Optuna's
+        WilcoxonPruner pairs them with the best trial's; a seed whose episodes are significantly worse
+        stops the trial before the next seed trains.
     """
     config = build_config(study, suggest(trial, study.space), f"{study.method}-trial-{trial.number}")
     trial.set_user_attr("seeds", list(seeds))
     values: list[float] = []
     walls: list[float] = []
     for index, seed in enumerate(seeds):
-        guard = TrialGuard(trial, values, index, study, config)
+        guard = TrialGuard(trial, values, index, study, config, report=not episodes)
         evaluation = PeriodicEval(config, study.eval_every, study.eval_episodes, on_result=guard, final=True)
         run_dir = trials_dir / f"trial-{trial.number}" / f"seed-{seed}"
         train(config, seed, run_dir, force=True, progress_bar=False, callbacks=[evaluation])
@@ -182,7 +198,16 @@ def run_trial(study: StudyDef, trial: optuna.Trial, trials_dir: Path, seeds: lis
             trial.set_user_attr("reason", guard.reason)
             raise optuna.TrialPruned(guard.reason)
         if study.objective == "final":
-            values.append(final_score(evaluation.model, config, study.final_episodes))
+            scores = final_scores(evaluation.model, config, study.final_episodes)
+            values.append(float(np.mean(scores)))
+            if episodes:
+                for k, score in enumerate(scores):
+                    trial.report(score, index * study.final_episodes + k)
+                if index < len(seeds) - 1 and trial.should_prune():
+                    trial.set_user_attr("seed_values", [round(value, 3) for value in values])
+                    reason = f"pruned by the Wilcoxon rule after seed {index + 1} of {len(seeds)}"
+                    trial.set_user_attr("reason", reason)
+                    raise optuna.TrialPruned(reason)
         else:
             values.append(objective_value(evaluation.results, study.n_evals))
         trial.set_user_attr("seed_values", [round(value, 3) for value in values])

@@ -116,7 +116,7 @@ def trial_costs(study: optuna.Study) -> dict[str, float]:
 
 
 def _objective(
-    study_def: StudyDef, trials_dir: Path, seeds: list[int], held: HeldStops
+    study_def: StudyDef, trials_dir: Path, seeds: list[int], held: HeldStops, episodes: bool = False
 ) -> Callable[[optuna.Trial], float]:
     def objective(trial: optuna.Trial) -> float:
         with held.released():  # a stop from here on is inside Optuna's try: the trial is written FAIL
@@ -124,7 +124,7 @@ def _objective(
             if node := os.environ.get(NODE_ENV):
                 trial.set_user_attr("node", node)
             try:
-                return run_trial(study_def, trial, trials_dir, seeds)
+                return run_trial(study_def, trial, trials_dir, seeds, episodes)
             except CAUGHT as error:
                 trial.set_user_attr("reason", f"{type(error).__name__}: {error}"[:500])
                 raise
@@ -149,6 +149,8 @@ PRUNERS = {
     "median": "the median rule over completed trials and running ones at the same step (default: "
     "with one worker exactly Optuna's MedianPruner; harness.tuning.pruning)",
     "completed-median": "Optuna's MedianPruner as is: completed trials only",
+    "wilcoxon": "Optuna's WilcoxonPruner on each seed's selection episodes, paired by reset seed with the "
+    "best trial's: a trial stops after a seed that is significantly worse (p < 0.1; objective: final)",
     "none": "no pruning",
 }
 
@@ -161,6 +163,8 @@ def make_pruner(name: str, options: dict[str, int]) -> optuna.pruners.BasePruner
         return PeerMedianPruner(**kwargs)
     if name == "completed-median":
         return optuna.pruners.MedianPruner(**kwargs)
+    if name == "wilcoxon":  # its steps are episodes: the median rule's options do not apply
+        return optuna.pruners.WilcoxonPruner(p_threshold=0.1)
     return optuna.pruners.NopPruner()
 
 
@@ -184,7 +188,7 @@ def worker(settings: TuneSettings, index: int) -> None:
     seeds = trial_seeds(settings.seeds_per_trial or study_def.seeds)
     with HeldStops() as held:  # no stop between a trial's creation and its objective, nor in its tell
         study.optimize(
-            _objective(study_def, settings.study_dir / "trials", seeds, held),
+            _objective(study_def, settings.study_dir / "trials", seeds, held, settings.pruner == "wilcoxon"),
             n_trials=remaining if settings.jobs == 1 else None,
             timeout=settings.timeout,
             callbacks=[optuna.study.MaxTrialsCallback(settings.trials, states=FINISHED)],
@@ -239,6 +243,10 @@ def run_study(settings: TuneSettings) -> StudyOutcome:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study_def = load_study(settings.method, settings.task)
+    if settings.pruner == "wilcoxon" and study_def.objective != "final":
+        raise HarnessError(
+            f"{study_def.source}: --pruner wilcoxon pairs final episodes; it needs trial.objective: final"
+        )
     # the study file's known good configurations, then --enqueue's; checked before any write
     queued = [enqueued_params(study_def, name) for name in (*study_def.enqueue, *settings.enqueue)]
     if settings.ray is not None:
