@@ -56,7 +56,7 @@ def test_the_paper_rows_keep_the_v2_settings_and_change_only_the_budget():
         for row, source in (("dqn-v2", "dqn-v2"), ("ddqn-v2", "ddqn-v2"), ("ppo", "ppo")):
             ours, paper = load_experiment(f"{row}-{short}"), load_experiment(source)
             assert ours.algo == paper.algo and ours.policy == paper.policy and ours.method == paper.method
-            assert ours.env.terminal_reward is None and ours.budget.timesteps == 30000
+            assert ours.env.terminal_reward is None and ours.budget.timesteps == 100000
         dueling, ddqn = load_experiment(f"dueling-v2-{short}"), load_experiment(f"ddqn-v2-{short}")
         assert dueling.algo == ddqn.algo and dueling.method == "dueling-ddqn"
         assert {**dueling.policy, "dueling": False} == ddqn.policy and dueling.policy["dueling"]

@@ -4,7 +4,7 @@ description: Double DQN, 512-256-64 hidden, Adam lr 1e-3, hard target update per
 method: ddqn                # Double DQN: Y = r + gamma * Q'(s', argmax_a Q(s', a)) (target_mode double)
 paper_score: null
 group: paper        # the paper's method and settings; only the budget is the task's
-estimate_s: 140          # seconds a run on one torch thread of a 2-core CPU
+estimate_s: 170          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: LunarLander-v3
   terminal_reward: null       # the paper's shaping is CartPole's; LunarLander-v3 keeps its own rewards
@@ -31,9 +31,9 @@ algo:
   exploration_final_eps: 0.01
   exploration_decay: 0.999
 budget:
-  timesteps: 30000           # adapted: 30,000 env steps on LunarLander-v3, no stop rule, the same for the
-                              # paper's four methods (CartPole's episode budget and its stop at a
-                              # 500-step episode have no meaning here)
+  timesteps: 100000          # adapted: rl-zoo3's DQN budget on LunarLander-v3, the same for the paper's
+                              # four methods, with no stop rule (CartPole's episode budget and its
+                              # stop at a 500-step episode have no meaning here)
 test:
   episodes: 100
 provenance:

@@ -3,7 +3,7 @@ description: rl-zoo3's tuned SB3 DQN on Acrobot-v1 (1e5 steps, [256, 256], train
 method: sb3-dqn
 paper_score: null
 group: zoo
-estimate_s: 170         # seconds a run on one torch thread of a 2-core CPU
+estimate_s: 180          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: Acrobot-v1
   terminal_reward: null

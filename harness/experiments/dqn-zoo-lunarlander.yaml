@@ -3,7 +3,7 @@ description: rl-zoo3's tuned SB3 DQN on LunarLander-v3 (1e5 steps, [256, 256], t
 method: sb3-dqn
 paper_score: null
 group: zoo
-estimate_s: 220         # seconds a run on one torch thread of a 2-core CPU
+estimate_s: 250          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: LunarLander-v3
   terminal_reward: null

@@ -4,7 +4,7 @@ description: PPO, separate 64-64 tanh actor and critic, two Adams, 80/80 full-ba
 method: ppo
 paper_score: null
 group: paper        # the paper's method and settings; only the budget is the task's
-estimate_s: 25          # seconds a run on one torch thread of a 2-core CPU
+estimate_s: 70          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: LunarLander-v3
   terminal_reward: null       # the paper's shaping is CartPole's; LunarLander-v3 keeps its own rewards
@@ -27,9 +27,9 @@ algo:
   vf_n_epochs: 80             # critic iterations per epoch, always all of them
   ent_coef: 0.0               # no entropy bonus
 budget:
-  timesteps: 30000           # adapted: 30,000 env steps on LunarLander-v3, no stop rule, the same for the
-                              # paper's four methods (CartPole's episode budget and its stop at a
-                              # 500-step episode have no meaning here)
+  timesteps: 100000          # adapted: rl-zoo3's DQN budget on LunarLander-v3, the same for the paper's
+                              # four methods, with no stop rule (CartPole's episode budget and its
+                              # stop at a 500-step episode have no meaning here)
 test:
   episodes: 100
 provenance:

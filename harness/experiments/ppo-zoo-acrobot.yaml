@@ -3,7 +3,7 @@ description: rl-zoo3's SB3 PPO on Acrobot-v1 (16 envs, 1e6 steps, n_steps 256, V
 method: sb3-ppo
 paper_score: null
 group: zoo
-estimate_s: 120         # seconds a run on one torch thread of a 2-core CPU
+estimate_s: 200          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: Acrobot-v1
   terminal_reward: null

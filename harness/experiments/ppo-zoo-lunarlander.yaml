@@ -3,7 +3,7 @@ description: rl-zoo3's SB3 PPO on LunarLander-v3 (16 envs, 1e6 steps, n_steps 10
 method: sb3-ppo
 paper_score: null
 group: zoo
-estimate_s: 190         # seconds a run on one torch thread of a 2-core CPU
+estimate_s: 250          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: LunarLander-v3
   terminal_reward: null

@@ -3,7 +3,7 @@ description: rl-zoo3's tuned sb3-contrib QR-DQN on Acrobot-v1 (1e5 steps, [256, 
 method: qrdqn
 paper_score: null
 group: zoo
-estimate_s: 190         # seconds a run on one torch thread of a 2-core CPU
+estimate_s: 350          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: Acrobot-v1
   terminal_reward: null

@@ -3,7 +3,7 @@ description: rl-zoo3's tuned sb3-contrib QR-DQN on LunarLander-v3 (1e5 steps, [2
 method: qrdqn
 paper_score: null
 group: zoo
-estimate_s: 220         # seconds a run on one torch thread of a 2-core CPU
+estimate_s: 350          # seconds a run on one torch thread of a 2-core CPU
 env:
   id: LunarLander-v3
   terminal_reward: null

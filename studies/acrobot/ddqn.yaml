@@ -6,7 +6,7 @@ method: ddqn
 base: ddqn-v2-acrobot
 zoo: dqn-zoo-acrobot  # the zoo row the tuned row is compared with
 trial:
-  budget: {timesteps: 30000}   # the paper rows' budget on this task
+  budget: {timesteps: 30000}   # under a third of the paper rows' 100,000 on this task: a trial's cost
   eval_every: 3000            # 10 evaluations per trial: the median pruner has steps to act on
   eval_episodes: 5
   test: {batch: 10}
