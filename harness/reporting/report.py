@@ -234,6 +234,8 @@ def results_markdown(
     paper = summary[summary["task"] == PAPER_TASK]
     lines = ["# Results", ""]
     if not paper.empty:
+        if len(paper) < len(summary):  # other tasks follow: CartPole's section gets its heading
+            lines += [f"## {PAPER_TASK}, the paper's task", ""]
         lines += _cartpole_markdown(paper, {n: found[n] for n in paper["experiment"]}, results_dir, figures)
     for env_id in dict.fromkeys(summary["task"]):
         if env_id != PAPER_TASK:
