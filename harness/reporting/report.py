@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 import sys
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -192,11 +193,14 @@ CAPTIONS = {
     "CIs, the paper's single run as a cross; right: probability of improvement of each tuned row over its "
     "baselines.",
     "performance_profile": "Share of all test episodes ({episodes} a run, {seeds} seeds) scoring at least "
-    "tau: the further right a line stays high, the better.",
+    "tau: the further right a line stays high, the better; dotted: solved (475).",
     "curve": "The paper's {metric} figure: per training episode, mean over seeds with a 95% bootstrap band "
     "clipped to the metric's range, one panel per experiment in the table's order{extra}.",
 }
-EXTRA = {"score": "; the paper's score dashed", "loss": "; PPO rows: policy and value loss per update"}
+EXTRA = {
+    "score": f"; the paper's score dashed, solved ({SOLVED:g}) dotted",
+    "loss": "; PPO rows: policy and value loss per update",
+}
 
 
 def write_figures(found: dict[str, list[RunData]], figures: Path) -> list[tuple[str, str]]:
@@ -210,15 +214,18 @@ def write_figures(found: dict[str, list[RunData]], figures: Path) -> list[tuple[
     figures.mkdir(parents=True, exist_ok=True)
     episodes, seeds = _counts(found)
     captions = []
+    profile = partial(performance_profile, solved=SOLVED)
     for stem, draw in (
         ("overlay_curves", overlay_curves),
         ("aggregate", aggregate),
-        ("performance_profile", performance_profile),
+        ("performance_profile", profile),
     ):
         write_atomic(figures / f"{stem}.csv", draw(found, figures / f"{stem}.png").to_csv(index=False))
         captions.append((f"{stem}.png", CAPTIONS[stem].format(episodes=episodes, seeds=seeds)))
     for metric in CURVES:
-        table = learning_curves(found, metric, figures / f"{metric}.png")
+        table = learning_curves(
+            found, metric, figures / f"{metric}.png", solved=SOLVED if metric == "score" else None
+        )
         write_atomic(figures / f"{metric}.csv", table.to_csv(index=False))
         captions.append(
             (f"{metric}.png", CAPTIONS["curve"].format(metric=metric, extra=EXTRA.get(metric, "")))
