@@ -16,7 +16,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from harness.config.experiment import load_experiment
 from harness.core.errors import HarnessError
-from harness.core.tasks import TASKS, task
+from harness.core.tasks import TASKS, check_task, task
 from harness.envs.episodes import held_out_seeds, run_episodes
 from harness.envs.make import make_vec_env
 from harness.envs.normalize import FILENAME, ObservationStats
@@ -196,3 +196,16 @@ def test_a_study_tunes_on_acrobot_and_validates_against_its_threshold(tmp_path, 
     assert "seeds >= -100 |" in (folder / "validation.md").read_text()
     assert load_experiment(str(folder / "best.yaml")).env.id == "Acrobot-v1"
     assert outcome.validated["solved"] == sum(score >= -100 for score in outcome.validated["scores"])
+
+
+def _needs_box2d(**_: object) -> gym.Env:
+    raise gym.error.DependencyNotInstalled('Box2D is not installed, run `pip install "gymnasium[box2d]"`')
+
+
+def test_a_task_whose_package_is_missing_is_one_line_naming_it():
+    gym.register("HarnessNeedsBox2D-v0", entry_point=_needs_box2d)
+    try:
+        with pytest.raises(HarnessError, match=r"^exp.yaml: env.id HarnessNeedsBox2D-v0 needs box2d \(pip"):
+            check_task("HarnessNeedsBox2D-v0", "exp.yaml")
+    finally:
+        gym.registry.pop("HarnessNeedsBox2D-v0")

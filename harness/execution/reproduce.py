@@ -12,9 +12,9 @@ from pathlib import Path
 
 import pandas as pd
 
-from harness.config.experiment import Experiment, list_experiments, load_experiment, read_run_config
+from harness.config.experiment import Experiment, list_experiments, load_experiment, load_raw, read_run_config
 from harness.core.errors import HarnessError
-from harness.core.tasks import TASKS
+from harness.core.tasks import PAPER_TASK, TASKS
 from harness.execution.cluster import connect, run_jobs_on_ray
 from harness.execution.pool import Task, run_tasks
 from harness.execution.progress import MatrixProgress, Workload
@@ -130,8 +130,11 @@ def matrix(settings: ReproduceSettings) -> list[Job]:
     seeds."""
     jobs = []
     for name in _names(settings.only):
+        raw, _ = load_raw(name)  # another task's row is not resolved: its env may need a missing package
+        if not settings.only and (raw.get("env") or {}).get("id", PAPER_TASK) not in settings.env_ids:
+            continue
         config = load_experiment(name)
-        if not settings.only and (config.group not in MATRIX_GROUPS or config.env.id not in settings.env_ids):
+        if not settings.only and config.group not in MATRIX_GROUPS:
             continue
         overrides = (*(quick_overrides(config) if settings.quick else ()), *settings.overrides)
         estimate = QUICK_ESTIMATE_S if settings.quick else config.estimate_s or FALLBACK_ESTIMATE_S

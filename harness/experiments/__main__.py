@@ -6,6 +6,7 @@ import sys
 
 from harness.config.experiment import list_experiments, load_experiment
 from harness.core.cli import ArgumentParser, run_cli
+from harness.core.errors import HarnessError
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -14,7 +15,11 @@ def main(argv: list[str] | None = None) -> int:
     names = list_experiments()
     width = max(map(len, names))
     for name in names:
-        config = load_experiment(name)
+        try:
+            config = load_experiment(name)
+        except HarnessError as error:  # e.g. a task whose package is not installed
+            print(f"{name:<{width}}  unavailable: {str(error).split(': ', 1)[-1]}")
+            continue
         paper = f"  [paper: {config.paper_score}]" if config.paper_score is not None else ""
         print(
             f"{name:<{width}}  {config.env.id:<14}  {config.group:<10}  {config.method:<12}  "
