@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import shutil
 
 import gymnasium as gym
 import numpy as np
@@ -171,6 +172,11 @@ def test_the_report_has_a_section_per_task_with_the_paper_question(tmp_path):
     curves = pd.read_csv(tmp_path / "results" / "figures" / "acrobot" / "score.csv")
     assert curves["mean"].min() == -500.0  # returns, not clipped to CartPole's [0, 500]
     assert json.loads((runs / "dqn-v2" / "seed-0" / "test.json").read_text())["mean"] == 300.0
+    shutil.rmtree(runs / "dqn-v2")  # a runs folder of another task alone: no CartPole section
+    only = report(runs, tmp_path / "acrobot-only")
+    assert set(only["task"]) == {"Acrobot-v1"}
+    text = (tmp_path / "acrobot-only" / "RESULTS.md").read_text()
+    assert "## Acrobot-v1" in text and "CartPole" not in text
 
 
 @pytest.mark.slow

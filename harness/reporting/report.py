@@ -316,6 +316,7 @@ def report(runs_dir: Path = RUNS_DIR, results_dir: Path = RESULTS_DIR, warn: boo
     summary = summary.sort_values(order).drop(columns=["_task", "_paper"]).reset_index(drop=True)
     found = {name: found[name] for name in summary["experiment"]}  # figure panels in the table's order
     cartpole = {name: runs for name, runs in found.items() if runs[0].env_id == PAPER_TASK}
+    results_dir.mkdir(parents=True, exist_ok=True)
     figures = write_figures(cartpole, results_dir / "figures") if cartpole else []
     write_atomic(results_dir / "summary.csv", summary.to_csv(index=False))
     write_atomic(results_dir / "versions.txt", versions_text())
