@@ -19,9 +19,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     summary = report(args.runs_dir, args.out)
     print(
-        summary[["experiment", "paper_score", "seeds", "mean", "ci_low", "ci_high", "frac_500"]].to_string(
-            index=False
-        )
+        summary[
+            ["experiment", "task", "paper_score", "seeds", "mean", "ci_low", "ci_high", "solved"]
+        ].to_string(index=False)
     )
     print(f"wrote {args.out / 'RESULTS.md'}, {args.out / 'summary.csv'} and {args.out / 'figures'}/")
     return 0

@@ -92,13 +92,15 @@ def learning_curves(
     path: Path,
     limits: tuple[float, float] | None = None,
     solved: float | None = None,
+    label: str | None = None,
 ) -> pd.DataFrame:
     """One panel per experiment: ``metric`` per training episode, mean and 95% bootstrap band over
     seeds clipped to the metric's range; the paper's score as a dashed line on the score figure; for
     the loss of an on-policy method, its policy and value losses per epoch.
 
     :param limits: the metric's range, where it is not CartPole's (:data:`RANGES`).
-    :param solved: the task's reward threshold, drawn as a dotted line (another task's score figure).
+    :param solved: the task's reward threshold, drawn as a dotted line.
+    :param label: the y axis's label, where it is not CartPole's (:data:`LABELS`).
     """
     names = list(found)
     style = styles(names)
@@ -136,7 +138,7 @@ def learning_curves(
         if metric == "loss":
             axis.set_yscale("symlog", linthresh=1.0)  # TD losses spike by orders of magnitude
         axis.set_xlabel(xlabel, fontsize=8)
-        axis.set_ylabel(LABELS.get(metric, metric), fontsize=8)
+        axis.set_ylabel(label or LABELS.get(metric, metric), fontsize=8)
         axis.tick_params(labelsize=7)
     for axis in list(axes.flat)[len(names) :]:
         axis.set_visible(False)

@@ -101,7 +101,9 @@ def task_figures(env_id: str, found: dict[str, list[RunData]], folder: Path) -> 
 
     threshold = next(iter(found.values()))[0].threshold
     folder.mkdir(parents=True, exist_ok=True)
-    curves = learning_curves(found, "score", folder / "score.png", (-np.inf, np.inf), threshold)
+    curves = learning_curves(
+        found, "score", folder / "score.png", (-np.inf, np.inf), threshold, "episode return"
+    )
     write_atomic(folder / "score.csv", curves.to_csv(index=False))
     profile = performance_profile(found, folder / "performance_profile.png", threshold, by_length=False)
     write_atomic(folder / "performance_profile.csv", profile.to_csv(index=False))
