@@ -53,6 +53,7 @@ import torch as th
 
 from harness.config.experiment import Experiment
 from harness.config.methods import get_method
+from harness.core.tasks import PAPER_TASK
 from harness.envs.episodes import SELECTION_SEED_BASE, TRIAL_SEED_BASE, held_out_seeds, run_episodes
 from harness.envs.normalize import ObservationStats
 from harness.runfolder.data import training_seconds
@@ -105,8 +106,11 @@ def parameters_finite(model: Any) -> bool:
 
 
 def value_bound(config: Experiment, gamma: float) -> float:
-    """Ten times the largest discounted return an episode can give: every reward is at most
-    max(1, |env.terminal_reward|) in size, so no true value exceeds that over (1 - gamma)."""
+    """Ten times the largest discounted return an episode can give: on CartPole every reward is at most
+    max(1, |env.terminal_reward|) in size, so no true value exceeds that over (1 - gamma). Another
+    task's rewards have no such bound here (LunarLander's reach 100 a step): no bound."""
+    if config.env.id != PAPER_TASK:
+        return float("inf")
     reward = max(1.0, abs(config.env.terminal_reward or 0.0))
     return 10 * reward / (1 - gamma) if gamma < 1 else float("inf")
 
