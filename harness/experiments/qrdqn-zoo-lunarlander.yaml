@@ -3,7 +3,8 @@ description: rl-zoo3's tuned sb3-contrib QR-DQN on LunarLander-v3 (1e5 steps, [2
 method: qrdqn
 paper_score: null
 group: zoo
-estimate_s: 350          # seconds a run on one torch thread of a 2-core CPU
+estimate_s: 2900        # seconds a run on one torch thread of a 2-core CPU: 90,000 gradient steps of
+                        # 29.4 ms alone (python -m bench.bench_train_step qrdqn-zoo-lunarlander)
 env:
   id: LunarLander-v3
   terminal_reward: null
