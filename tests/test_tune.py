@@ -453,6 +453,7 @@ from optuna.storages.journal._storage import JournalOperation
 from harness.core.cli import HeldStops
 
 window, held = sys.argv[1], sys.argv[2] == "held"
+signal.signal(signal.SIGINT, signal.default_int_handler)  # a background job (nohup ... &) starts ignoring it
 
 def stop():
     os.kill(os.getpid(), signal.SIGINT)
