@@ -32,6 +32,8 @@ from optuna.storages import JournalStorage
 from optuna.storages.journal import JournalFileBackend
 from optuna.trial import TrialState
 
+from harness.runfolder.data import last_episode
+
 FINISHED = (TrialState.COMPLETE, TrialState.PRUNED)
 
 
@@ -53,7 +55,8 @@ def run_side(study: str, pruner: str, trials: int, jobs: int, seed: int, folder:
     with (study_dir / "validation.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     chosen = max(rows, key=lambda row: (int(row["solved"]), float(row["worst"])))
-    steps = [_steps(path) for path in (study_dir / "trials").glob("trial-*/seed-*/episodes.csv")]
+    lasts = [last_episode(run_dir) for run_dir in (study_dir / "trials").glob("trial-*/seed-*")]
+    steps = [int(last["timesteps"]) for last in lasts if last]
     return {
         "finished": len(finished),
         "pruned": sum(t.state == TrialState.PRUNED for t in finished),
@@ -64,11 +67,6 @@ def run_side(study: str, pruner: str, trials: int, jobs: int, seed: int, folder:
         "worst": float(chosen["worst"]),
         "wall_s": wall,
     }
-
-
-def _steps(path: Path) -> int:
-    lines = path.read_text().splitlines()
-    return int(lines[-1].split(",")[1]) if len(lines) > 1 else 0
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -44,10 +44,6 @@ class Task:
     def short(self) -> str:
         return short_name(self.id)
 
-    @property
-    def score_unit(self) -> str:
-        return "steps" if self.paper else "return"
-
     def solved(self, score: float) -> bool:
         return self.threshold is not None and score >= self.threshold
 

@@ -15,7 +15,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from custom_policies.speed.greedy import greedy_paths, sure_argmax
 from harness.config.experiment import Experiment
-from harness.core.tasks import task
+from harness.core.tasks import PAPER_TASK
 from harness.envs.cartpole_batch import CartPoleBatch, FramesBatch, serves
 from harness.envs.make import fast_pixels, frame_stack, make_env
 from harness.envs.normalize import ObservationStats
@@ -191,7 +191,7 @@ class _Episode:
 
     def __init__(self, index: int, config: Experiment, seed: int, video_dir: Path | None) -> None:
         self.index, self.steps, self.reward = index, 0, 0.0
-        self.by_length = task(config.env.id).paper
+        self.by_length = config.env.id == PAPER_TASK  # CartPole's score is the episode length
         env = _episode_env(config, video_dir)
         self.dtype = env.observation_space.dtype
         self.env: gym.Env[Any, Any] | VecEnv

@@ -12,7 +12,14 @@ from pathlib import Path
 
 import pandas as pd
 
-from harness.config.experiment import Experiment, list_experiments, load_experiment, load_raw, read_run_config
+from harness.config.experiment import (
+    Experiment,
+    list_experiments,
+    load_experiment,
+    load_raw,
+    read_run_config,
+    resolve,
+)
 from harness.core.errors import HarnessError
 from harness.core.tasks import PAPER_TASK, TASKS
 from harness.execution.cluster import connect, run_jobs_on_ray
@@ -130,10 +137,10 @@ def matrix(settings: ReproduceSettings) -> list[Job]:
     seeds."""
     jobs = []
     for name in _names(settings.only):
-        raw, _ = load_raw(name)  # another task's row is not resolved: its env may need a missing package
+        raw, path = load_raw(name)  # another task's row is not resolved: its env may need a missing package
         if not settings.only and (raw.get("env") or {}).get("id", PAPER_TASK) not in settings.env_ids:
             continue
-        config = load_experiment(name)
+        config = resolve(raw, str(path), path.stem)  # load_experiment(name), from the mapping read once
         if not settings.only and config.group not in MATRIX_GROUPS:
             continue
         overrides = (*(quick_overrides(config) if settings.quick else ()), *settings.overrides)

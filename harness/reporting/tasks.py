@@ -47,10 +47,10 @@ def _fmt(value: float | None) -> str:
     return "-" if value is None or np.isnan(value) else f"{value:.1f}"
 
 
-def rows_table(env_id: str, found: dict[str, list[RunData]], summary: pd.DataFrame) -> list[str]:
-    """Every row of the task: mean [CI], IQM, seeds solved, per-seed, the zoo's published score and how
-    many seeds reach it within its stated spread (a test mean >= published mean - std), wall."""
-    threshold = next(iter(found.values()))[0].threshold
+def rows_table(found: dict[str, list[RunData]], summary: pd.DataFrame) -> list[str]:
+    """Every row of the task: mean [CI], IQM, seeds solved (the summary's), per-seed, the zoo's published
+    score and how many seeds reach it within its stated spread (a test mean >= published mean - std),
+    wall."""
     lines = [
         "| experiment | group | ours (mean) [95% CI] | IQM | seeds solved | per-seed | rl-zoo3 published "
         "| seeds within its spread | wall s/run |",
@@ -60,7 +60,7 @@ def rows_table(env_id: str, found: dict[str, list[RunData]], summary: pd.DataFra
         runs, means = found[row["experiment"]], _means(found[row["experiment"]])
         zoo = published(runs)
         within = f"{int(np.sum(means >= zoo[0] - zoo[1]))}/{len(means)}" if zoo else "-"
-        solved = f"{sum(m >= threshold for m in means)}/{len(means)}" if threshold is not None else "-"
+        solved = "-" if pd.isna(row["solved"]) else f"{int(row['solved'])}/{row['seeds']}"
         lines.append(
             f"| {row['experiment']} | {runs[0].config.get('group', '-')} | {row['mean']:.1f} "
             f"[{_fmt(row['ci_low'])}, {_fmt(row['ci_high'])}] | {row['iqm']:.1f} | {solved} "
@@ -95,11 +95,12 @@ def question(found: dict[str, list[RunData]]) -> list[str]:
     return [*lines, ""]
 
 
-def task_figures(env_id: str, found: dict[str, list[RunData]], folder: Path) -> list[tuple[str, str]]:
+def task_figures(
+    found: dict[str, list[RunData]], threshold: float | None, folder: Path
+) -> list[tuple[str, str]]:
     """The task's training-return curves and performance profile, the solved line drawn; (file, caption)."""
     from harness.reporting.figures import learning_curves, performance_profile  # matplotlib when reporting
 
-    threshold = next(iter(found.values()))[0].threshold
     folder.mkdir(parents=True, exist_ok=True)
     curves = learning_curves(
         found, "score", folder / "score.png", (-np.inf, np.inf), threshold, "episode return"
@@ -124,7 +125,7 @@ def task_markdown(
 ) -> list[str]:
     """The section of RESULTS.md for ``env_id`` (figures written under ``figures``/TASK/)."""
     short, solved = short_name(env_id), next(iter(found.values()))[0].threshold
-    threshold = "no reward_threshold" if solved is None else f"{solved:g}"
+    threshold = "no reward_threshold" if solved is None else f"{solved:g}"  # the task's: one per section
     lines = [
         f"## {env_id}",
         "",
@@ -132,13 +133,13 @@ def task_markdown(
         f"reaches the spec's reward_threshold ({threshold}). rl-zoo3 published: the zoo's benchmark.md "
         "(one trained agent, mean ± std over its evaluation episodes).",
         "",
-        *rows_table(env_id, found, summary),
+        *rows_table(found, summary),
         "",
         "### The paper's question",
         "",
         *question(found),
     ]
-    for name, caption in task_figures(env_id, found, figures / short):
+    for name, caption in task_figures(found, solved, figures / short):
         lines += [
             f"![{short} {name}](figures/{short}/{name})",
             "",

@@ -44,12 +44,16 @@ class RunData:
 
     @property
     def env_id(self) -> str:
-        """The task it ran on (config.yaml's env.id; older run folders: CartPole-v1)."""
-        return str((self.config.get("env") or {}).get("id", PAPER_TASK))
+        return task_of(self.config)
 
     @property
     def threshold(self) -> float | None:
         return threshold(self.test, self.env_id)
+
+
+def task_of(config: dict[str, Any]) -> str:
+    """The task a run config.yaml names (env.id; older run folders, which have none: CartPole-v1)."""
+    return str((config.get("env") or {}).get("id", PAPER_TASK))
 
 
 def threshold(test: dict[str, Any], env_id: str | None) -> float | None:

@@ -12,9 +12,8 @@ import pandas as pd
 
 from harness.core.errors import HarnessError
 from harness.core.stats import mean_ci
-from harness.core.tasks import PAPER_TASK
 from harness.core.yamlio import read_mapping
-from harness.runfolder.data import DamagedRun, last_episode, read_test, run_folders
+from harness.runfolder.data import DamagedRun, last_episode, read_test, run_folders, task_of
 from harness.runfolder.data import threshold as data_threshold
 from harness.runfolder.status import read_status, running_elsewhere
 
@@ -52,14 +51,14 @@ def run_row(run_dir: Path) -> RunRow:
     """One run folder as a row; a file that cannot be read makes the status ``damaged``."""
     experiment, seed = run_dir.parent.name, int(run_dir.name.removeprefix("seed-"))
     state = read_status(run_dir) or "damaged"
-    detail = ""
+    detail, task = "", _task(run_dir)
     threshold = None
     try:
         last = last_episode(run_dir)
         test_path = run_dir / "test.json"
         test = read_test(test_path) if test_path.is_file() else None
         test_mean = None if test is None else float(test["mean"])
-        threshold = None if test is None else data_threshold(test, _task(run_dir))
+        threshold = None if test is None else data_threshold(test, task)
     except DamagedRun as error:  # the report's rule for a damaged test.json
         last, test_mean, state, detail = None, None, "damaged", str(error)
     except (ValueError, UnicodeDecodeError) as error:  # episodes.csv that is not text
@@ -81,7 +80,7 @@ def run_row(run_dir: Path) -> RunRow:
         float(last["wall_s"]) if last else None,
         run_dir,
         detail,
-        _task(run_dir),
+        task,
         solved,
     )
 
@@ -89,7 +88,7 @@ def run_row(run_dir: Path) -> RunRow:
 def _task(run_dir: Path) -> str | None:
     """The env id of a run folder's config.yaml (older ones: CartPole-v1); None if it is unreadable."""
     try:
-        return str((read_mapping(run_dir / "config.yaml").get("env") or {}).get("id", PAPER_TASK))
+        return task_of(read_mapping(run_dir / "config.yaml"))
     except (HarnessError, OSError):
         return None
 

@@ -15,7 +15,7 @@ from custom_policies.speed.memory import keep_freed_memory
 from harness.config.experiment import Experiment, dump_run_config
 from harness.config.methods import EXTRACTORS, get_method
 from harness.core.errors import HarnessError
-from harness.core.tasks import task
+from harness.core.tasks import PAPER_TASK
 from harness.envs.episodes import MAX_TRAIN_SEED
 from harness.envs.make import make_vec_env
 from harness.envs.normalize import FILENAME, ObservationStats
@@ -65,7 +65,7 @@ def train(
     try:
         model.set_logger(configure(str(run_dir), ["tensorboard"]))
         total, stops = budget_callbacks(config)
-        logger = EpisodeLogger(run_dir, get_method(config.method), env, task(config.env.id).paper)
+        logger = EpisodeLogger(run_dir, get_method(config.method), env, config.env.id == PAPER_TASK)
         hooks = [*stops, *callbacks, logger]
         if isinstance(model, OnPolicyAlgorithm):
             hooks.append(EpochLogger(run_dir))

@@ -21,11 +21,12 @@ import optuna
 from optuna.trial import FrozenTrial, TrialState
 
 from harness.core.stats import SOLVED
+from harness.core.tasks import PAPER_TASK
 from harness.core.yamlio import dump_yaml
 from harness.envs.episodes import VALIDATION_SEED_BASE
 from harness.execution.progress import Workload
 from harness.execution.reproduce import Job, run_jobs
-from harness.runfolder.data import read_test, training_seconds
+from harness.runfolder.data import read_test, threshold, training_seconds
 from harness.runfolder.status import is_finished, write_atomic
 from harness.tuning.outputs import tuned_experiment
 from harness.tuning.study import StudyDef, trial_raw
@@ -122,29 +123,22 @@ def validate_top_trials(
         )
         if failures:
             raise RuntimeError(f"validation runs failed: {'; '.join(failures[:3])}")
-    candidates = [
-        Candidate(
-            trial.number,
-            float(trial.value or 0.0),
-            tuple(
-                float(read_test(run_folder(folder, trial.number, seed) / "test.json")["mean"])
-                for seed in VALIDATION_SEEDS
-            ),
-            tuple(
-                training_seconds(run_folder(folder, trial.number, seed)) or float("inf")
-                for seed in VALIDATION_SEEDS
-            ),
-            _threshold(run_folder(folder, trial.number, VALIDATION_SEEDS[0])),
+    candidates = []
+    for trial in trials:
+        runs = [run_folder(folder, trial.number, seed) for seed in VALIDATION_SEEDS]
+        tests = [read_test(run_dir / "test.json") for run_dir in runs]
+        # a test.json without its threshold predates the other tasks: CartPole's
+        solved_at = threshold(tests[0], PAPER_TASK)
+        candidates.append(
+            Candidate(
+                trial.number,
+                float(trial.value or 0.0),
+                tuple(float(test["mean"]) for test in tests),
+                tuple(training_seconds(run_dir) or float("inf") for run_dir in runs),
+                SOLVED if solved_at is None else float(solved_at),
+            )
         )
-        for trial in trials
-    ]
     return write_validation(study, study_def, study_dir, candidates)
-
-
-def _threshold(run_dir: Path) -> float:
-    """The solved threshold a validation run's test.json records (CartPole's when it has none)."""
-    found = read_test(run_dir / "test.json").get("threshold")
-    return SOLVED if found is None else float(found)
 
 
 def write_validation(
