@@ -109,6 +109,10 @@ def test_the_wilcoxon_rule_stops_a_trial_after_a_seed_whose_episodes_are_worse(t
     study = optuna.create_study(direction="maximize", pruner=make_pruner("wilcoxon", {}))
     best = {step: 500.0 for step in range(40)}
     study.add_trial(create_trial(value=500.0, intermediate_values=best, params={}, distributions={}))
+    # a fixed configuration, not the sampler's draw: after 1,200 steps at the space's lowest rate it still
+    # plays one action (about 10 steps an episode), far from 500
+    slow = {"algo.learning_rate": 1.0e-4, "algo.learning_starts": 300, "policy.net_arch": "32-32"}
+    study.enqueue_trial({**slow, "optimizer": "rmsprop"})
     trial = study.ask()
     with pytest.raises(optuna.TrialPruned, match="pruned by the Wilcoxon rule after seed 1 of 2"):
         run_trial(study_def, trial, tmp_path / "trials", trial_seeds(2), episodes=True)
